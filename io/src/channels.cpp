@@ -1,0 +1,156 @@
+#include "channels.hpp"
+
+#include "scalar_codec.hpp"
+#include "vpod/io/error.hpp"
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+namespace vpod::detail {
+namespace {
+
+template <class Destination>
+void decode_scalars(const FieldInfo& field, const std::byte* first, std::size_t stride, std::size_t n,
+                    bool swap_bytes, Destination* out, std::size_t out_stride) {
+    visit_scalar_type(field.kind, field.size, [&](auto tag) {
+        using Source = decltype(tag);
+        for (std::size_t i = 0; i < n; ++i)
+            out[i * out_stride] = static_cast<Destination>(load_raw<Source>(first + i * stride, swap_bytes));
+    });
+}
+
+}  // namespace
+
+void allocate_channels(PointCloud& cloud, std::span<const FieldInfo> fields,
+                       std::span<const FieldTarget> targets, std::size_t point_count) {
+    const auto n = static_cast<Eigen::Index>(point_count);
+    cloud.points.resize(3, n);
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+        switch (targets[f].channel) {
+            case Channel::NormalX: cloud.normals.resize(3, n); break;
+            case Channel::Curvature: cloud.curvature.resize(point_count); break;
+            case Channel::Rgba:
+                cloud.rgba.resize(point_count);
+                cloud.rgba_has_alpha = fields[f].name == "rgba" || fields[f].name == "alpha";
+                break;
+            case Channel::Intensity: cloud.intensity.resize(point_count); break;
+            case Channel::Label: cloud.label.resize(point_count); break;
+            case Channel::Extra: {
+                if (cloud.extra_fields.size() <= targets[f].extra_index)
+                    cloud.extra_fields.resize(targets[f].extra_index + 1);
+                ExtraField& extra = cloud.extra_fields[targets[f].extra_index];
+                extra.info = fields[f];
+                extra.values.resize(point_count * fields[f].size * fields[f].count);
+                break;
+            }
+            default: break;
+        }
+    }
+}
+
+void decode_field(PointCloud& cloud, const FieldInfo& field, FieldTarget target, const std::byte* first,
+                  std::size_t stride, bool swap_bytes) {
+    const std::size_t n = cloud.size();
+    switch (target.channel) {
+        case Channel::X:
+        case Channel::Y:
+        case Channel::Z: {
+            const auto axis = static_cast<std::size_t>(target.channel) - static_cast<std::size_t>(Channel::X);
+            decode_scalars(field, first, stride, n, swap_bytes, cloud.points.data() + axis, 3);
+            break;
+        }
+        case Channel::NormalX:
+        case Channel::NormalY:
+        case Channel::NormalZ: {
+            const auto axis =
+                static_cast<std::size_t>(target.channel) - static_cast<std::size_t>(Channel::NormalX);
+            decode_scalars(field, first, stride, n, swap_bytes, cloud.normals.data() + axis, 3);
+            break;
+        }
+        case Channel::Curvature: decode_scalars(field, first, stride, n, swap_bytes, cloud.curvature.data(), 1); break;
+        case Channel::Intensity: decode_scalars(field, first, stride, n, swap_bytes, cloud.intensity.data(), 1); break;
+        case Channel::Label: decode_scalars(field, first, stride, n, swap_bytes, cloud.label.data(), 1); break;
+        case Channel::Rgba:
+            for (std::size_t i = 0; i < n; ++i) cloud.rgba[i] = load_bits32(first + i * stride, swap_bytes);
+            break;
+        case Channel::Extra: {
+            ExtraField& extra = cloud.extra_fields[target.extra_index];
+            const std::size_t point_bytes = std::size_t{field.size} * field.count;
+            std::byte* out = extra.values.data();
+            for (std::size_t i = 0; i < n; ++i) {
+                const std::byte* in = first + i * stride;
+                if (!swap_bytes) {
+                    std::memcpy(out + i * point_bytes, in, point_bytes);
+                    continue;
+                }
+                for (std::size_t e = 0; e < point_bytes; e += field.size)
+                    for (std::size_t b = 0; b < field.size; ++b)
+                        out[i * point_bytes + e + b] = in[e + field.size - 1 - b];
+            }
+            break;
+        }
+        case Channel::Skip: break;
+    }
+}
+
+std::vector<FieldTarget> canonical_targets(const PointCloud& cloud) {
+    std::vector<FieldTarget> targets = {{Channel::X}, {Channel::Y}, {Channel::Z}};
+    if (cloud.has_normals()) targets.insert(targets.end(), {{Channel::NormalX}, {Channel::NormalY}, {Channel::NormalZ}});
+    if (cloud.has_curvature()) targets.push_back({Channel::Curvature});
+    if (cloud.has_rgba()) targets.push_back({Channel::Rgba});
+    if (cloud.has_intensity()) targets.push_back({Channel::Intensity});
+    if (cloud.has_label()) targets.push_back({Channel::Label});
+    for (std::size_t e = 0; e < cloud.extra_fields.size(); ++e) targets.push_back({Channel::Extra, e});
+    return targets;
+}
+
+void encode_field(const PointCloud& cloud, const FieldInfo& field, FieldTarget target, std::byte* first,
+                  std::size_t stride) {
+    const std::size_t n = cloud.size();
+    auto store = [&](const auto* values, std::size_t value_stride) {
+        for (std::size_t i = 0; i < n; ++i)
+            std::memcpy(first + i * stride, values + i * value_stride, sizeof(*values));
+    };
+    switch (target.channel) {
+        case Channel::X:
+        case Channel::Y:
+        case Channel::Z:
+            store(cloud.points.data() + (static_cast<std::size_t>(target.channel) - static_cast<std::size_t>(Channel::X)), 3);
+            break;
+        case Channel::NormalX:
+        case Channel::NormalY:
+        case Channel::NormalZ:
+            store(cloud.normals.data() +
+                      (static_cast<std::size_t>(target.channel) - static_cast<std::size_t>(Channel::NormalX)),
+                  3);
+            break;
+        case Channel::Curvature: store(cloud.curvature.data(), 1); break;
+        case Channel::Intensity: store(cloud.intensity.data(), 1); break;
+        case Channel::Label: store(cloud.label.data(), 1); break;
+        case Channel::Rgba: store(cloud.rgba.data(), 1); break;
+        case Channel::Extra: {
+            const std::size_t point_bytes = std::size_t{field.size} * field.count;
+            const std::byte* values = cloud.extra_fields[target.extra_index].values.data();
+            for (std::size_t i = 0; i < n; ++i) std::memcpy(first + i * stride, values + i * point_bytes, point_bytes);
+            break;
+        }
+        case Channel::Skip: break;
+    }
+}
+
+void check_coordinates(const PointCloud& cloud, const std::filesystem::path& file) {
+    // A branch-free scan of the bit patterns vectorises; the slow search runs only on failure.
+    const float* xyz = cloud.points.data();
+    const std::size_t count = 3 * cloud.size();
+    auto is_infinite = [](float value) { return (std::bit_cast<std::uint32_t>(value) & 0x7fffffffu) == 0x7f800000u; };
+    bool any_infinite = false;
+    for (std::size_t i = 0; i < count; ++i) any_infinite |= is_infinite(xyz[i]);
+    if (!any_infinite) return;
+    for (std::size_t i = 0; i < count; ++i)
+        if (is_infinite(xyz[i]))
+            throw IoError(file, "point " + std::to_string(i / 3) + " has an infinite coordinate");
+}
+
+}  // namespace vpod::detail

@@ -1,0 +1,95 @@
+#include "file_bytes.hpp"
+
+#include "vpod/io/error.hpp"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+namespace vpod::detail {
+namespace {
+
+std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
+
+}  // namespace
+
+MappedFile::MappedFile(const std::filesystem::path& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw IoError(path, errno_text("cannot open"));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        const std::string problem = errno_text("cannot stat");
+        ::close(fd);
+        throw IoError(path, problem);
+    }
+    if (!S_ISREG(st.st_mode)) {
+        ::close(fd);
+        throw IoError(path, "not a regular file");
+    }
+    size_ = static_cast<std::size_t>(st.st_size);
+    if (size_ > 0) {
+        void* map = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+        if (map == MAP_FAILED) {
+            const std::string problem = errno_text("cannot map");
+            ::close(fd);
+            throw IoError(path, problem);
+        }
+        data_ = static_cast<const std::byte*>(map);
+        ::madvise(map, size_, MADV_WILLNEED);  // readers walk the whole file once
+    }
+    ::close(fd);
+}
+
+MappedFile::~MappedFile() {
+    if (data_ != nullptr) ::munmap(const_cast<std::byte*>(data_), size_);
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
+    const std::filesystem::path directory =
+        path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+    std::string temp_name = ".";
+    temp_name += path.filename().string();
+    temp_name += ".tmp-XXXXXX";
+    std::string temp = (directory / temp_name).string();
+    const int fd = ::mkstemp(temp.data());
+    if (fd < 0) throw IoError(path, errno_text("cannot create a temporary file beside it"));
+
+    auto fail = [&](const char* what) {
+        const std::string problem = errno_text(what);
+        ::close(fd);
+        ::unlink(temp.c_str());
+        throw IoError(path, problem);
+    };
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    if (::fchmod(fd, 0666 & ~mask) != 0) fail("cannot set permissions");
+    const char* data = contents.data();
+    std::size_t left = contents.size();
+    while (left > 0) {
+        const ssize_t written = ::write(fd, data, left);
+        if (written < 0) {
+            if (errno == EINTR) continue;
+            fail("cannot write");
+        }
+        data += written;
+        left -= static_cast<std::size_t>(written);
+    }
+    if (::fsync(fd) != 0) fail("cannot flush");
+    if (::close(fd) != 0) {
+        const std::string problem = errno_text("cannot close");
+        ::unlink(temp.c_str());
+        throw IoError(path, problem);
+    }
+    if (::rename(temp.c_str(), path.c_str()) != 0) {
+        const std::string problem = errno_text("cannot rename the temporary file onto it");
+        ::unlink(temp.c_str());
+        throw IoError(path, problem);
+    }
+}
+
+}  // namespace vpod::detail

@@ -1,0 +1,34 @@
+#pragma once
+// Whole-file access shared by every reader and writer of the io module.
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string_view>
+
+namespace vpod::detail {
+
+/// A read-only memory map of a whole file (no copy); an empty file maps to an empty span.
+class MappedFile {
+public:
+    explicit MappedFile(const std::filesystem::path& path);  ///< throws IoError
+    ~MappedFile();
+    MappedFile(const MappedFile&) = delete;
+    MappedFile& operator=(const MappedFile&) = delete;
+
+    std::span<const std::byte> bytes() const noexcept { return {data_, size_}; }
+
+private:
+    const std::byte* data_ = nullptr;
+    std::size_t size_ = 0;
+};
+
+/// Writes `contents` to a temporary file beside `path`, flushes it and renames it over `path`,
+/// so that readers see the old file or the complete new one, never a partial one.
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
+
+inline std::string_view as_text(std::span<const std::byte> bytes) {
+    return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+}
+
+}  // namespace vpod::detail

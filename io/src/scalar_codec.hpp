@@ -1,0 +1,89 @@
+#pragma once
+// Conversion between file elements (kind x size, either byte order) and numbers.
+
+#include "text_scan.hpp"
+#include "vpod/io/point_cloud.hpp"
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace vpod::detail {
+
+inline bool is_valid_scalar(ScalarKind kind, unsigned size) {
+    switch (kind) {
+        case ScalarKind::Float: return size == 4 || size == 8;
+        case ScalarKind::Signed:
+        case ScalarKind::Unsigned: return size == 1 || size == 2 || size == 4 || size == 8;
+    }
+    return false;
+}
+
+template <class T>
+T load_raw(const std::byte* source, bool swap_bytes) {
+    if (!swap_bytes) {
+        T value;
+        std::memcpy(&value, source, sizeof value);
+        return value;
+    }
+    unsigned char reversed[sizeof(T)];
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+        reversed[i] = static_cast<unsigned char>(source[sizeof(T) - 1 - i]);
+    T value;
+    std::memcpy(&value, reversed, sizeof value);
+    return value;
+}
+
+/// Calls `visit(T{})` with the C++ type of a valid (kind, size) pair.
+template <class Visitor>
+decltype(auto) visit_scalar_type(ScalarKind kind, unsigned size, Visitor&& visit) {
+    if (kind == ScalarKind::Float) {
+        if (size == 8) return visit(double{});
+        return visit(float{});
+    }
+    if (kind == ScalarKind::Signed) {
+        switch (size) {
+            case 1: return visit(std::int8_t{});
+            case 2: return visit(std::int16_t{});
+            case 4: return visit(std::int32_t{});
+            default: return visit(std::int64_t{});
+        }
+    }
+    switch (size) {
+        case 1: return visit(std::uint8_t{});
+        case 2: return visit(std::uint16_t{});
+        case 4: return visit(std::uint32_t{});
+        default: return visit(std::uint64_t{});
+    }
+}
+
+/// Reads one element of a valid (kind, size) as double.
+inline double load_scalar(const std::byte* source, ScalarKind kind, unsigned size, bool swap_bytes = false) {
+    return visit_scalar_type(kind, size, [&](auto tag) {
+        return static_cast<double>(load_raw<decltype(tag)>(source, swap_bytes));
+    });
+}
+
+/// Reads 4 bytes as a bit pattern, whatever their declared kind (packed colours).
+inline std::uint32_t load_bits32(const std::byte* source, bool swap_bytes = false) {
+    return load_raw<std::uint32_t>(source, swap_bytes);
+}
+
+/// Parses a text token as one element of a valid (kind, size) and stores it in native byte order.
+/// Integers must be whole and in range; floats accept nan and inf.
+inline bool parse_element(std::string_view token, ScalarKind kind, unsigned size, std::byte* out) {
+    return visit_scalar_type(kind, size, [&](auto tag) {
+        decltype(tag) value{};
+        if (!parse_number(token, value)) return false;
+        std::memcpy(out, &value, sizeof value);
+        return true;
+    });
+}
+
+/// Appends one native-order element of a valid (kind, size) as shortest round-trip text.
+inline void append_element(std::string& out, const std::byte* element, ScalarKind kind, unsigned size) {
+    visit_scalar_type(kind, size, [&](auto tag) { append_number(out, load_raw<decltype(tag)>(element, false)); });
+}
+
+}  // namespace vpod::detail
