@@ -1,0 +1,38 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB vpod_test_sources CONFIGURE_DEPENDS io/*.cpp tools/*.cpp)
+add_executable(vpod_tests ${vpod_test_sources})
+vpod_target_defaults(vpod_tests)
+target_link_libraries(vpod_tests PRIVATE vpod::io liblzf::liblzf nlohmann_json::nlohmann_json GTest::gtest_main)
+# Internal pieces with a test of their own (the LZF decoder against liblzf).
+target_include_directories(vpod_tests PRIVATE ${PROJECT_SOURCE_DIR}/io/src)
+target_compile_definitions(vpod_tests PRIVATE
+  VPOD_DATA_DIR="${VPOD_DATA_DIR}"
+  VPOD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  VPOD_EXE="$<TARGET_FILE:vpod>")
+add_dependencies(vpod_tests vpod)
+gtest_discover_tests(vpod_tests DISCOVERY_TIMEOUT 60)
+
+if(PCL_FOUND)
+  # PCL's binaries are built for baseline x86-64: no -march=native here (Eigen layouts must match).
+  file(GLOB vpod_oracle_sources CONFIGURE_DEPENDS oracle/*.cpp)
+  add_executable(vpod_pcl_oracle_tests ${vpod_oracle_sources})
+  target_compile_features(vpod_pcl_oracle_tests PRIVATE cxx_std_20)
+  target_link_libraries(vpod_pcl_oracle_tests PRIVATE vpod::io ${PCL_LIBRARIES} GTest::gtest_main)
+  target_include_directories(vpod_pcl_oracle_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(vpod_pcl_oracle_tests PRIVATE ${PCL_DEFINITIONS} VPOD_DATA_DIR="${VPOD_DATA_DIR}")
+  gtest_discover_tests(vpod_pcl_oracle_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# Sanitized libraries need the sanitizer runtime at link time, which the package does not export.
+if(NOT VPOD_SANITIZE)
+  # An outside project builds against the installed tree with find_package(vpod).
+  add_test(NAME install_and_consume
+    COMMAND ${CMAKE_COMMAND}
+      -DVPOD_BUILD_DIR=${PROJECT_BINARY_DIR}
+      -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+      -DVPOD_DATA_DIR=${VPOD_DATA_DIR}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+endif()
