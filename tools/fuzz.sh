@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang and runs each for SECONDS (default 60), seeded with the
+# shipped clouds converted to every format vpod writes.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seconds=${1:-60}
+bash "$root/tools/install-deps.sh"
+build_dir="$root/build-fuzz"
+CXX=clang++-14 bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVPOD_BUILD_FUZZERS=ON \
+  -DVPOD_SANITIZE=ON -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF
+
+corpus="$build_dir/corpus"
+rm -rf "$corpus"
+mkdir -p "$corpus/pcd" "$corpus/ply"
+for cloud in "$root"/data/pcl/*.pcd; do
+  name=$(basename "$cloud" .pcd)
+  size=$(stat -c %s "$cloud")
+  # Small seeds keep libFuzzer fast; the big scans only contribute their compressed form.
+  [ "$size" -lt 200000 ] || continue
+  cp "$cloud" "$corpus/pcd/"
+  for format in pcd-ascii pcd-binary pcd-compressed; do
+    "$build_dir/tools/vpod" convert "$cloud" "$corpus/pcd/$name.$format.pcd" --format "$format" > /dev/null
+  done
+  for format in ply ply-ascii; do
+    "$build_dir/tools/vpod" convert "$cloud" "$corpus/ply/$name.$format.ply" --format "$format" > /dev/null
+  done
+done
+
+export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+for format in pcd ply; do
+  mkdir -p "$build_dir/findings-$format"
+  mkdir -p "$build_dir/fuzz-corpus-$format"
+  "$build_dir/tests/fuzz/fuzz_$format" -max_total_time="$seconds" -max_len=262144 -rss_limit_mb=2048 \
+    -timeout=10 -print_final_stats=1 -artifact_prefix="$build_dir/findings-$format/" \
+    "$build_dir/fuzz-corpus-$format" "$corpus/$format" 2>&1 | tail -n 15
+done
