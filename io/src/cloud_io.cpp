@@ -35,9 +35,7 @@ std::string_view family_name(Family family) {
 }
 
 std::optional<Family> family_from_extension(const std::filesystem::path& path) {
-    std::string extension = path.extension().string();
-    std::transform(extension.begin(), extension.end(), extension.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string extension = detail::lowercase_extension(path);
     if (extension == ".pcd") return Family::Pcd;
     if (extension == ".ply") return Family::Ply;
     if (extension == ".xyz" || extension == ".txt" || extension == ".csv" || extension == ".pts") return Family::Xyz;
@@ -82,6 +80,17 @@ CloudFormat parse_format_name(std::string_view name) {
         if (known == name) return value;
     throw std::invalid_argument("unknown cloud format '" + std::string(name) +
                                 "' (pcd-ascii, pcd-binary, pcd-compressed, ply, ply-ascii, xyz)");
+}
+
+std::optional<CloudFormat> format_for_extension(const std::filesystem::path& path) {
+    const std::optional<Family> family = family_from_extension(path);
+    if (!family) return std::nullopt;
+    switch (*family) {
+        case Family::Pcd: return CloudFormat::PcdCompressed;
+        case Family::Ply: return CloudFormat::PlyBinary;
+        case Family::Xyz: return CloudFormat::Xyz;
+    }
+    return std::nullopt;
 }
 
 CloudFile read_cloud_file(const std::filesystem::path& path) {

@@ -27,6 +27,9 @@ private:
 /// so that readers see the old file or the complete new one, never a partial one.
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
 
+/// The extension in lower case, dot included (".pcd"); empty when there is none.
+std::string lowercase_extension(const std::filesystem::path& path);
+
 inline std::string_view as_text(std::span<const std::byte> bytes) {
     return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
 }

@@ -21,10 +21,7 @@ namespace vpod {
 namespace {
 
 bool has_ply_extension(const std::filesystem::path& path) {
-    std::string extension = path.extension().string();
-    std::transform(extension.begin(), extension.end(), extension.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return extension == ".ply";
+    return detail::lowercase_extension(path) == ".ply";
 }
 
 bool has_ply_magic(std::string_view text) { return text.starts_with("ply\n") || text.starts_with("ply\r\n"); }

@@ -1,5 +1,6 @@
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "../support/cloud_checks.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,9 +18,7 @@ namespace {
 
 const std::filesystem::path kName = "sample.pcd";
 
-std::span<const std::byte> bytes_of(const std::string& text) {
-    return {reinterpret_cast<const std::byte*>(text.data()), text.size()};
-}
+using test::bytes_of;
 
 CloudFile parse(const std::string& text) { return parse_pcd(bytes_of(text), kName); }
 
@@ -62,31 +61,14 @@ PointCloud every_channel_cloud() {
     return cloud;
 }
 
-void expect_same_bits(const Eigen::Matrix3Xf& expected, const Eigen::Matrix3Xf& actual) {
-    ASSERT_EQ(expected.cols(), actual.cols());
-    for (Eigen::Index i = 0; i < expected.size(); ++i)
-        EXPECT_EQ(std::bit_cast<std::uint32_t>(expected.data()[i]), std::bit_cast<std::uint32_t>(actual.data()[i]))
-            << "element " << i;
-}
-
 void expect_same_cloud(const PointCloud& expected, const PointCloud& actual) {
-    expect_same_bits(expected.points, actual.points);
-    expect_same_bits(expected.normals, actual.normals);
-    EXPECT_EQ(expected.curvature, actual.curvature);
-    EXPECT_EQ(expected.rgba, actual.rgba);
-    EXPECT_EQ(expected.rgba_has_alpha, actual.rgba_has_alpha);
-    EXPECT_EQ(expected.intensity, actual.intensity);
-    EXPECT_EQ(expected.label, actual.label);
+    test::expect_same_channels(expected, actual);
     ASSERT_EQ(expected.extra_fields.size(), actual.extra_fields.size());
     for (std::size_t e = 0; e < expected.extra_fields.size(); ++e) {
         EXPECT_EQ(expected.extra_fields[e].info.name, actual.extra_fields[e].info.name);
         EXPECT_EQ(expected.extra_fields[e].info.count, actual.extra_fields[e].info.count);
         EXPECT_EQ(expected.extra_fields[e].values, actual.extra_fields[e].values);
     }
-    EXPECT_EQ(expected.width, actual.width);
-    EXPECT_EQ(expected.height, actual.height);
-    EXPECT_EQ(expected.viewpoint.origin, actual.viewpoint.origin);
-    EXPECT_EQ(expected.viewpoint.orientation.coeffs(), actual.viewpoint.orientation.coeffs());
 }
 
 class PcdRoundTrip : public ::testing::TestWithParam<CloudFormat> {};

@@ -1,5 +1,6 @@
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "../support/cloud_checks.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,9 +18,7 @@ namespace {
 
 const std::filesystem::path kName = "sample.ply";
 
-std::span<const std::byte> bytes_of(const std::string& text) {
-    return {reinterpret_cast<const std::byte*>(text.data()), text.size()};
-}
+using test::bytes_of;
 
 CloudFile parse(const std::string& text) { return parse_ply(bytes_of(text), kName); }
 
@@ -86,27 +85,9 @@ PointCloud every_channel_cloud() {
     return cloud;
 }
 
-void expect_same_bits(const Eigen::Matrix3Xf& expected, const Eigen::Matrix3Xf& actual) {
-    ASSERT_EQ(expected.cols(), actual.cols());
-    for (Eigen::Index i = 0; i < expected.size(); ++i) {
-        if (std::isnan(expected.data()[i]))
-            EXPECT_TRUE(std::isnan(actual.data()[i])) << "element " << i;
-        else
-            EXPECT_EQ(std::bit_cast<std::uint32_t>(expected.data()[i]),
-                      std::bit_cast<std::uint32_t>(actual.data()[i]))
-                << "element " << i;
-    }
-}
-
 /// Compares what PLY carries: every channel and the extras of count 1 with a PLY type.
 void expect_same_cloud(const PointCloud& expected, const PointCloud& actual) {
-    expect_same_bits(expected.points, actual.points);
-    expect_same_bits(expected.normals, actual.normals);
-    EXPECT_EQ(expected.curvature, actual.curvature);
-    EXPECT_EQ(expected.rgba, actual.rgba);
-    EXPECT_EQ(expected.rgba_has_alpha, actual.rgba_has_alpha);
-    EXPECT_EQ(expected.intensity, actual.intensity);
-    EXPECT_EQ(expected.label, actual.label);
+    test::expect_same_channels(expected, actual);
     std::vector<const ExtraField*> carried;
     for (const ExtraField& extra : expected.extra_fields)
         if (extra.info.count == 1 && !(extra.info.size == 8 && extra.info.kind != ScalarKind::Float))
@@ -118,10 +99,6 @@ void expect_same_cloud(const PointCloud& expected, const PointCloud& actual) {
         EXPECT_EQ(carried[e]->info.size, actual.extra_fields[e].info.size);
         EXPECT_EQ(carried[e]->values, actual.extra_fields[e].values) << carried[e]->info.name;
     }
-    EXPECT_EQ(expected.width, actual.width);
-    EXPECT_EQ(expected.height, actual.height);
-    EXPECT_EQ(expected.viewpoint.origin, actual.viewpoint.origin);
-    EXPECT_EQ(expected.viewpoint.orientation.coeffs(), actual.viewpoint.orientation.coeffs());
 }
 
 std::string header_of(const std::string& file) { return file.substr(0, file.find("end_header\n")); }

@@ -1,5 +1,6 @@
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "../support/cloud_checks.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +17,7 @@ namespace {
 
 const std::filesystem::path kName = "scan.xyz";
 
-std::span<const std::byte> bytes_of(const std::string& text) {
-    return {reinterpret_cast<const std::byte*>(text.data()), text.size()};
-}
+using test::bytes_of;
 
 CloudFile parse(const std::string& text) { return parse_xyz(bytes_of(text), kName); }
 

@@ -4,8 +4,6 @@
 
 #include "vpod/io/cloud_io.hpp"
 
-#include <algorithm>
-#include <cctype>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -19,16 +17,10 @@ struct ConvertOptions {
     std::string format;
 };
 
-/// The format OUT's extension implies when --format is not given: PCD files default to
-/// binary_compressed, PLY to binary.
-CloudFormat format_for_extension(const std::string& path) {
-    std::string extension = std::filesystem::path(path).extension().string();
-    std::transform(extension.begin(), extension.end(), extension.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (extension == ".pcd") return CloudFormat::PcdCompressed;
-    if (extension == ".ply") return CloudFormat::PlyBinary;
-    if (extension == ".xyz" || extension == ".txt" || extension == ".csv") return CloudFormat::Xyz;
-    throw CLI::ValidationError("OUT", "cannot tell the format from '" + path + "': give --format");
+CloudFormat output_format(const ConvertOptions& options) {
+    if (!options.format.empty()) return parse_format_name(options.format);
+    if (const std::optional<CloudFormat> format = format_for_extension(options.output)) return *format;
+    throw CLI::ValidationError("OUT", "cannot tell the format from '" + options.output + "': give --format");
 }
 
 }  // namespace
@@ -42,8 +34,7 @@ void add_convert_command(CLI::App& app) {
     command->add_option("--format", options->format, "Output format (default: from OUT's extension)")
         ->check(CLI::IsMember({"pcd-ascii", "pcd-binary", "pcd-compressed", "ply", "ply-ascii", "xyz"}));
     command->callback([options] {
-        const CloudFormat format =
-            options->format.empty() ? format_for_extension(options->output) : parse_format_name(options->format);
+        const CloudFormat format = output_format(*options);
         const PointCloud cloud = read_cloud(options->input);
         write_cloud(options->output, cloud, format);
         std::cout << "wrote " << options->output << " (" << format_name(format) << ", " << cloud.size()

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -25,6 +26,10 @@ enum class CloudFormat {
 std::string_view format_name(CloudFormat format);
 /// Inverse of format_name; throws std::invalid_argument for an unknown name.
 CloudFormat parse_format_name(std::string_view name);
+
+/// The format a file of this name gets when none is chosen: .pcd is binary_compressed, .ply
+/// binary, .xyz/.txt/.csv/.pts text; nullopt for any other extension.
+std::optional<CloudFormat> format_for_extension(const std::filesystem::path& path);
 
 /// A cloud together with what its file said about itself.
 struct CloudFile {
