@@ -59,7 +59,7 @@ if(VPOD_WITH_PCL AND (VPOD_BUILD_TESTS OR VPOD_BUILD_BENCH))
   # Debian's PCLConfig loads VTK, whose VTK::mpi target needs MPI::MPI_C (hence the C language).
   enable_language(C)
   find_package(MPI QUIET COMPONENTS C)
-  find_package(PCL 1.13 QUIET COMPONENTS common io)
+  find_package(PCL 1.13 QUIET COMPONENTS common io kdtree search filters features segmentation sample_consensus registration)
   if(PCL_FOUND)
     message(STATUS "PCL ${PCL_VERSION} found: building oracle tests and peer benchmarks")
   else()

@@ -1,10 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-file(GLOB vpod_test_sources CONFIGURE_DEPENDS io/*.cpp tools/*.cpp)
+file(GLOB vpod_test_sources CONFIGURE_DEPENDS io/*.cpp kernels/*.cpp tools/*.cpp)
 add_executable(vpod_tests ${vpod_test_sources})
 vpod_target_defaults(vpod_tests)
-target_link_libraries(vpod_tests PRIVATE vpod::io liblzf::liblzf nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(vpod_tests PRIVATE vpod::kernels liblzf::liblzf nlohmann_json::nlohmann_json GTest::gtest_main)
 # Internal pieces with a test of their own (the LZF decoder against liblzf).
 target_include_directories(vpod_tests PRIVATE ${PROJECT_SOURCE_DIR}/io/src)
 target_compile_definitions(vpod_tests PRIVATE
@@ -19,7 +19,7 @@ if(PCL_FOUND)
   file(GLOB vpod_oracle_sources CONFIGURE_DEPENDS oracle/*.cpp)
   add_executable(vpod_pcl_oracle_tests ${vpod_oracle_sources})
   target_compile_features(vpod_pcl_oracle_tests PRIVATE cxx_std_20)
-  target_link_libraries(vpod_pcl_oracle_tests PRIVATE vpod::io ${PCL_LIBRARIES} GTest::gtest_main)
+  target_link_libraries(vpod_pcl_oracle_tests PRIVATE vpod::kernels ${PCL_LIBRARIES} GTest::gtest_main)
   target_include_directories(vpod_pcl_oracle_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(vpod_pcl_oracle_tests PRIVATE ${PCL_DEFINITIONS} VPOD_DATA_DIR="${VPOD_DATA_DIR}")
   gtest_discover_tests(vpod_pcl_oracle_tests DISCOVERY_TIMEOUT 60)

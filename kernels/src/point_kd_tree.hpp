@@ -1,0 +1,102 @@
+#pragma once
+// The one nanoflann k-d tree every neighbourhood kernel uses (outlier removal, clustering,
+// normals, ICP, scoring). Invalid (NaN) points are left out of the tree, as PCL does, and
+// results are reported as indices into the original Points.
+
+#include "vpod/kernels/types.hpp"
+
+#include <nanoflann.hpp>
+
+#include <algorithm>
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+namespace vpod::detail {
+
+/// One neighbour: index into the indexed Points and squared Euclidean distance.
+struct Neighbor {
+    std::uint32_t index;
+    float squared_distance;
+};
+
+/// Buffers a query reuses; one per thread, so that a tree can be queried from many threads.
+struct SearchScratch {
+    std::vector<std::uint32_t> positions;
+    std::vector<float> distances;
+    std::vector<std::pair<std::uint32_t, float>> matches;
+};
+
+class PointKdTree {
+public:
+    /// Indexes the valid points of `points`, which must outlive the tree. With `subset`, only
+    /// those columns are indexed.
+    explicit PointKdTree(const Points& points, const Indices* subset = nullptr) : cloud_{&points, {}} {
+        if (subset != nullptr) {
+            for (std::uint32_t i : *subset)
+                if (!points.col(i).hasNaN()) cloud_.ids.push_back(i);
+        } else {
+            cloud_.ids.reserve(static_cast<std::size_t>(points.cols()));
+            for (Eigen::Index i = 0; i < points.cols(); ++i)
+                if (!points.col(i).hasNaN()) cloud_.ids.push_back(static_cast<std::uint32_t>(i));
+        }
+        tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+    }
+
+    std::size_t size() const noexcept { return cloud_.ids.size(); }
+
+    /// The k nearest indexed points (fewer if the tree is smaller), ascending by distance and,
+    /// for equal distances, by index, so that results never depend on the tree's layout.
+    void nearest(const Eigen::Vector3f& query, std::size_t k, std::vector<Neighbor>& out,
+                 SearchScratch& scratch) const {
+        out.clear();
+        if (k == 0 || size() == 0) return;
+        scratch.positions.resize(k);
+        scratch.distances.resize(k);
+        const std::size_t found =
+            tree_->knnSearch(query.data(), k, scratch.positions.data(), scratch.distances.data());
+        for (std::size_t i = 0; i < found; ++i)
+            out.push_back({cloud_.ids[scratch.positions[i]], scratch.distances[i]});
+        std::sort(out.begin(), out.end(), by_distance_then_index);
+    }
+
+    /// Every indexed point with squared distance strictly below radius² (PCL's rule), sorted
+    /// by index when `sort_by_index`, otherwise in tree order.
+    void within(const Eigen::Vector3f& query, float radius, std::vector<Neighbor>& out, SearchScratch& scratch,
+                bool sort_by_index = true) const {
+        tree_->radiusSearch(query.data(), radius * radius, scratch.matches, nanoflann::SearchParams(32, 0.f, false));
+        out.clear();
+        for (const auto& [position, squared] : scratch.matches) out.push_back({cloud_.ids[position], squared});
+        if (sort_by_index)
+            std::sort(out.begin(), out.end(), [](const Neighbor& a, const Neighbor& b) { return a.index < b.index; });
+    }
+
+private:
+    static constexpr std::size_t kLeafSize = 15;  // FLANN's, as PCL uses it
+
+    static bool by_distance_then_index(const Neighbor& a, const Neighbor& b) {
+        return a.squared_distance < b.squared_distance ||
+               (a.squared_distance == b.squared_distance && a.index < b.index);
+    }
+
+    struct Adaptor {
+        const Points* points;
+        std::vector<std::uint32_t> ids;
+        std::size_t kdtree_get_point_count() const { return ids.size(); }
+        float kdtree_get_pt(std::size_t position, std::size_t dim) const {
+            return (*points)(static_cast<Eigen::Index>(dim), ids[position]);
+        }
+        template <class Box>
+        bool kdtree_get_bbox(Box&) const {
+            return false;
+        }
+    };
+    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3,
+                                                     std::uint32_t>;
+
+    Adaptor cloud_;
+    std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace vpod::detail
