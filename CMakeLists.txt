@@ -48,6 +48,21 @@ function(vpod_target_defaults target)
   endif()
 endfunction()
 
+# One library per module folder: src/*.cpp built as vpod::<module>, include/ as its public
+# headers, both installed and exported.
+function(vpod_add_module module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  add_library(vpod_${module} ${sources})
+  add_library(vpod::${module} ALIAS vpod_${module})
+  set_target_properties(vpod_${module} PROPERTIES EXPORT_NAME ${module})
+  vpod_target_defaults(vpod_${module})
+  target_include_directories(vpod_${module} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  install(TARGETS vpod_${module} EXPORT vpodTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
 set(VPOD_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
 
 add_subdirectory(io)
