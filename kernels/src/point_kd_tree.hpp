@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -32,19 +33,31 @@ class PointKdTree {
 public:
     /// Indexes the valid points of `points`, which must outlive the tree. With `subset`, only
     /// those columns are indexed.
-    explicit PointKdTree(const Points& points, const Indices* subset = nullptr) : cloud_{&points, {}} {
+    explicit PointKdTree(const Points& points, const Indices* subset = nullptr) {
+        auto add = [&](std::uint32_t i) {
+            if (points.col(i).hasNaN()) return;
+            cloud_.ids.push_back(i);
+            cloud_.xyz.insert(cloud_.xyz.end(), points.col(i).data(), points.col(i).data() + 3);
+        };
         if (subset != nullptr) {
-            for (std::uint32_t i : *subset)
-                if (!points.col(i).hasNaN()) cloud_.ids.push_back(i);
+            for (std::uint32_t i : *subset) add(i);
         } else {
             cloud_.ids.reserve(static_cast<std::size_t>(points.cols()));
-            for (Eigen::Index i = 0; i < points.cols(); ++i)
-                if (!points.col(i).hasNaN()) cloud_.ids.push_back(static_cast<std::uint32_t>(i));
+            cloud_.xyz.reserve(3 * static_cast<std::size_t>(points.cols()));
+            for (Eigen::Index i = 0; i < points.cols(); ++i) add(static_cast<std::uint32_t>(i));
         }
         tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
     }
 
     std::size_t size() const noexcept { return cloud_.ids.size(); }
+
+    /// The indexed points in the tree's leaf order: neighbouring entries are neighbours in
+    /// space, so querying in this order keeps the tree's nodes in cache.
+    Indices spatial_order() const {
+        Indices order(tree_->vAcc.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = cloud_.ids[tree_->vAcc[i]];
+        return order;
+    }
 
     /// The k nearest indexed points (fewer if the tree is smaller), ascending by distance and,
     /// for equal distances, by index, so that results never depend on the tree's layout.
@@ -56,9 +69,34 @@ public:
         scratch.distances.resize(k);
         const std::size_t found =
             tree_->knnSearch(query.data(), k, scratch.positions.data(), scratch.distances.data());
-        for (std::size_t i = 0; i < found; ++i)
+        for (std::size_t i = 0; i < found; ++i) {
             out.push_back({cloud_.ids[scratch.positions[i]], scratch.distances[i]});
-        std::sort(out.begin(), out.end(), by_distance_then_index);
+            // nanoflann returns ascending distances; only runs of equal distances need ordering.
+            for (std::size_t j = out.size() - 1;
+                 j > 0 && out[j - 1].squared_distance == out[j].squared_distance && out[j - 1].index > out[j].index; --j)
+                std::swap(out[j - 1], out[j]);
+        }
+    }
+
+    /// The squared distances to the k nearest indexed points (fewer if the tree is smaller),
+    /// ascending; the same values as `nearest`. `bound` is a guess of the k-th squared distance:
+    /// a tight guess prunes the search from its start, one that is too small costs a second search.
+    void nearest_squared_distances(const Eigen::Vector3f& query, std::size_t k, float bound, std::vector<float>& out,
+                                   SearchScratch& scratch) const {
+        out.clear();
+        if (k == 0 || size() == 0) return;
+        k = std::min(k, size());
+        out.resize(k);
+        scratch.positions.resize(k);
+        nanoflann::KNNResultSet<float, std::uint32_t> result(k);
+        result.init(scratch.positions.data(), out.data());
+        // The result set's last slot is its pruning distance until it is full.
+        out.back() = bound;
+        tree_->findNeighbors(result, query.data(), nanoflann::SearchParams());
+        if (!result.full()) {
+            result.init(scratch.positions.data(), out.data());
+            tree_->findNeighbors(result, query.data(), nanoflann::SearchParams());
+        }
     }
 
     /// Every indexed point with squared distance strictly below radius² (PCL's rule), sorted
@@ -75,18 +113,12 @@ public:
 private:
     static constexpr std::size_t kLeafSize = 15;  // FLANN's, as PCL uses it
 
-    static bool by_distance_then_index(const Neighbor& a, const Neighbor& b) {
-        return a.squared_distance < b.squared_distance ||
-               (a.squared_distance == b.squared_distance && a.index < b.index);
-    }
-
+    // A compact copy of the valid points: the tree reads coordinates without going through ids.
     struct Adaptor {
-        const Points* points;
+        std::vector<float> xyz;
         std::vector<std::uint32_t> ids;
         std::size_t kdtree_get_point_count() const { return ids.size(); }
-        float kdtree_get_pt(std::size_t position, std::size_t dim) const {
-            return (*points)(static_cast<Eigen::Index>(dim), ids[position]);
-        }
+        float kdtree_get_pt(std::size_t position, std::size_t dim) const { return xyz[3 * position + dim]; }
         template <class Box>
         bool kdtree_get_bbox(Box&) const {
             return false;
