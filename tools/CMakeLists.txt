@@ -2,6 +2,8 @@ add_executable(vpod
   vpod/main.cpp
   vpod/info_command.cpp
   vpod/convert_command.cpp
+  vpod/segment_command.cpp
+  vpod/vfh_command.cpp
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine CLI11::CLI11 nlohmann_json::nlohmann_json)

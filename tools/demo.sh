@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job on built-in defaults: installs what vpod needs, builds it, and runs the deepest
-# pipeline that exists today on a shipped real scan (read it, report it, convert it, read it back).
+# pipeline that exists today on shipped real scans (read, report, convert, read back; VFH of an object).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/tools/install-deps.sh"
@@ -13,3 +13,6 @@ mkdir -p "$out"
 "$vpod" info "$scan"
 "$vpod" convert "$scan" "$out/cturtle.ply"
 "$vpod" info "$out/cturtle.ply"
+# The descriptor stage on a real object scan (a milk carton): PCA normals, then the 308-bin VFH.
+"$vpod" vfh "$root/data/pcl/milk.pcd" --normal-k 10 --out "$out/milk_vfh.csv"
+cut -d, -f181-190 "$out/milk_vfh.csv" | sed 's/^/first viewpoint bins: /'

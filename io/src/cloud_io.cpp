@@ -135,7 +135,7 @@ void write_cloud(const std::filesystem::path& path, const PointCloud& cloud, Clo
     } catch (const std::exception& error) {
         throw IoError(path, error.what());
     }
-    detail::write_file_atomically(path, contents);
+    write_file_atomically(path, contents);
 }
 
 }  // namespace vpod

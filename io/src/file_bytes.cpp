@@ -56,6 +56,12 @@ std::string lowercase_extension(const std::filesystem::path& path) {
     return extension;
 }
 
+}  // namespace vpod::detail
+
+namespace vpod {
+
+using detail::errno_text;
+
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
     const std::filesystem::path directory =
         path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
@@ -99,4 +105,4 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
     }
 }
 
-}  // namespace vpod::detail
+}  // namespace vpod

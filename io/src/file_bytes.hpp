@@ -1,6 +1,8 @@
 #pragma once
 // Whole-file access shared by every reader and writer of the io module.
 
+#include "vpod/io/atomic_file.hpp"
+
 #include <cstddef>
 #include <filesystem>
 #include <span>
@@ -22,10 +24,6 @@ private:
     const std::byte* data_ = nullptr;
     std::size_t size_ = 0;
 };
-
-/// Writes `contents` to a temporary file beside `path`, flushes it and renames it over `path`,
-/// so that readers see the old file or the complete new one, never a partial one.
-void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
 
 /// The extension in lower case, dot included (".pcd"); empty when there is none.
 std::string lowercase_extension(const std::filesystem::path& path);

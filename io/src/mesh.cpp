@@ -199,7 +199,7 @@ void write_ply_mesh(const std::filesystem::path& path, const TriangleMesh& mesh)
             cursor += sizeof index;
         }
     }
-    detail::write_file_atomically(path, out);
+    write_file_atomically(path, out);
 }
 
 }  // namespace vpod

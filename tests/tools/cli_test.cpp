@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -110,6 +112,76 @@ TEST_F(VpodCli, UsageErrorsExitWithStatusOne) {
     EXPECT_EQ(run("convert a.pcd b.pcd --format tiff").status, 1);
     EXPECT_EQ(run("").status, 1);
     EXPECT_EQ(run("--help").status, 0);
+}
+
+/// Writes a z-up scene: a floor, a 0.5 m cube standing on it, a 4 m wall, and a small box
+/// hovering 1 m above the floor, each sampled on a 2 cm grid; returns the PCD's path.
+std::filesystem::path write_scene(const std::filesystem::path& dir) {
+    std::ofstream out(dir / "scene.xyz");
+    auto sample_box = [&](float x0, float y0, float z0, float x1, float y1, float z1) {
+        for (float x = x0; x <= x1 + 1e-4f; x += 0.02f)
+            for (float y = y0; y <= y1 + 1e-4f; y += 0.02f)
+                for (float z = z0; z <= z1 + 1e-4f; z += 0.02f) {
+                    const bool surface = x < x0 + 0.01f || x > x1 - 0.01f || y < y0 + 0.01f || y > y1 - 0.01f ||
+                                         z < z0 + 0.01f || z > z1 - 0.01f;
+                    if (surface) out << x << " " << y << " " << z << "\n";
+                }
+    };
+    sample_box(-1.f, -1.f, 0.f, 3.f, 1.f, 0.f);        // floor, removed by --ground-z
+    sample_box(0.f, 0.f, 0.f, 0.5f, 0.5f, 0.5f);       // furniture-sized, on the ground
+    sample_box(-1.f, 2.f, 0.f, 3.f, 2.02f, 2.f);       // wall: too large
+    sample_box(2.f, -0.5f, 1.f, 2.3f, -0.2f, 1.3f);    // floating: not near the ground
+    return dir / "scene.xyz";
+}
+
+TEST_F(VpodCli, SegmentReportsEveryClusterWithItsPrefilterVerdict) {
+    const std::filesystem::path scene = write_scene(dir_);
+    const std::string json = (dir_ / "clusters.json").string(), labeled = (dir_ / "labeled.pcd").string();
+    const RunResult result = run("segment " + scene.string() + " --out-json " + json + " --out-cloud " + labeled +
+                                 " --ground-z 0.03 --sor-k 0");
+    ASSERT_EQ(result.status, 0) << result.err;
+    const nlohmann::json clusters = nlohmann::json::parse(slurp(json))["clusters"];
+    ASSERT_EQ(clusters.size(), 3u) << clusters.dump(1);
+    std::map<std::string, nlohmann::json> by_verdict;
+    for (const nlohmann::json& cluster : clusters) by_verdict[cluster["prefilter"]] = cluster;
+    ASSERT_EQ(by_verdict.count("kept"), 1u);
+    ASSERT_EQ(by_verdict.count("too_large"), 1u);
+    ASSERT_EQ(by_verdict.count("not_near_ground"), 1u);
+    const nlohmann::json& cube = by_verdict["kept"];
+    EXPECT_NEAR(cube["centroid"][0].get<double>(), 0.25, 0.02);
+    EXPECT_NEAR(cube["bbox_max"][2].get<double>(), 0.5, 0.01);
+    EXPECT_GE(cube["bbox_min"][2].get<double>(), 0.03);
+
+    const RunResult info = run("info --json " + labeled);
+    ASSERT_EQ(info.status, 0) << info.err;
+    const nlohmann::json fields = nlohmann::json::parse(info.out)["fields"];
+    EXPECT_EQ(fields.back()["name"], "label");
+}
+
+TEST_F(VpodCli, VfhWritesThe308BinsOfACluster) {
+    const std::string csv = (dir_ / "vfh.csv").string();
+    const RunResult result = run("vfh " + data("pcl/bun0.pcd") + " --use-file-normals --out " + csv);
+    ASSERT_EQ(result.status, 0) << result.err;
+    std::stringstream line(slurp(csv));
+    std::vector<double> bins;
+    for (std::string value; std::getline(line, value, ',');) bins.push_back(std::stod(value));
+    ASSERT_EQ(bins.size(), 308u);
+    double viewpoint_mass = 0, size_mass = 0;
+    for (std::size_t b = 180; b < 308; ++b) viewpoint_mass += bins[b];
+    for (std::size_t b = 135; b < 180; ++b) size_mass += bins[b];
+    EXPECT_NEAR(viewpoint_mass, 100.0, 1e-3);
+    EXPECT_EQ(size_mass, 0.0);
+
+    const RunResult estimated = run("vfh " + data("pcl/milk.pcd") + " --normal-k 10 --out " + csv);
+    EXPECT_EQ(estimated.status, 0) << estimated.err;
+}
+
+TEST_F(VpodCli, VfhRefusesAClusterWithoutValidPoints) {
+    std::ofstream(dir_ / "nan.pcd") << "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\nnan nan nan\nnan nan nan\n";
+    const RunResult result = run("vfh " + (dir_ / "nan.pcd").string() + " --out " + (dir_ / "vfh.csv").string());
+    EXPECT_EQ(result.status, 2);
+    EXPECT_NE(result.err.find("nan.pcd"), std::string::npos) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "vfh.csv"));
 }
 
 }  // namespace

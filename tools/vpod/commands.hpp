@@ -10,5 +10,7 @@ enum ExitStatus : int { kSuccess = 0, kUsageError = 1, kInputError = 2 };
 
 void add_info_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
+void add_segment_command(CLI::App& app);
+void add_vfh_command(CLI::App& app);
 
 }  // namespace vpod::cli

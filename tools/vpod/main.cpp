@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     vpod::cli::add_info_command(app);
     vpod::cli::add_convert_command(app);
+    vpod::cli::add_segment_command(app);
+    vpod::cli::add_vfh_command(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& error) {

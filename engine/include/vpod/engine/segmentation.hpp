@@ -1,0 +1,51 @@
+#pragma once
+// The paper's clustering stage (IV-B) composed from the kernels: outlier removal, 1 cm voxel
+// grid, ground removal, 10 cm Euclidean clustering, and the bounding-box prefilter.
+
+#include "vpod/kernels/clustering.hpp"
+#include "vpod/kernels/ground_removal.hpp"
+#include "vpod/kernels/outlier_removal.hpp"
+#include "vpod/kernels/types.hpp"
+#include "vpod/kernels/voxel_grid.hpp"
+
+#include <Eigen/Geometry>
+
+#include <optional>
+#include <vector>
+
+namespace vpod {
+
+struct SegmentationConfig {
+    /// Drops the strays a laser leaves at occlusion boundaries; nullopt skips it.
+    std::optional<StatisticalOutlierParams> statistical_outliers = StatisticalOutlierParams{20, 2.0};
+    /// A second, radius-based outlier filter; off unless set.
+    std::optional<RadiusOutlierParams> radius_outliers;
+    /// Downsampling; nullopt keeps every point.
+    std::optional<VoxelGridParams> voxel_grid = VoxelGridParams{};
+    /// Points with z below this are floor (world frame z up, floor at z = 0, 1 cm range noise).
+    float ground_z = 0.05f;
+    /// When set, the floor is a RANSAC plane instead of a height (a floor that is not level).
+    std::optional<GroundPlaneParams> ground_plane;
+    ClusteringParams clustering;
+    BoxPrefilterParams prefilter;
+};
+
+struct SegmentedCluster {
+    Indices indices;  ///< columns of SegmentedScan::points, ascending
+    Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+    Eigen::AlignedBox3f box;
+    PrefilterVerdict verdict = PrefilterVerdict::Kept;
+};
+
+struct SegmentedScan {
+    /// The scan after outlier removal, downsampling and ground removal: what clusters index.
+    Points points;
+    /// Every cluster clustering found, largest first, with the prefilter's verdict on it.
+    std::vector<SegmentedCluster> clusters;
+};
+
+/// Segments a scan. Deterministic for any thread count. Throws std::invalid_argument for
+/// invalid parameters.
+SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config = {});
+
+}  // namespace vpod

@@ -1,0 +1,104 @@
+// vpod segment IN --out-json clusters.json [--out-cloud labeled.pcd] [...]: the paper's
+// clustering stage on a scan, with the prefilter's verdict on every cluster.
+
+#include "commands.hpp"
+
+#include "vpod/engine/segmentation.hpp"
+#include "vpod/io/atomic_file.hpp"
+#include "vpod/io/cloud_io.hpp"
+#include "vpod/io/error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace vpod::cli {
+namespace {
+
+struct SegmentOptions {
+    std::string input;
+    std::string out_json;
+    std::string out_cloud;
+    SegmentationConfig config;
+    float leaf = 0.01f;
+    std::uint32_t sor_k = 20;
+    double sor_std = 2.0;
+};
+
+nlohmann::json vector_json(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json clusters_json(const SegmentedScan& scan) {
+    nlohmann::json clusters = nlohmann::json::array();
+    for (std::size_t c = 0; c < scan.clusters.size(); ++c) {
+        const SegmentedCluster& cluster = scan.clusters[c];
+        clusters.push_back({{"id", c + 1},
+                            {"point_count", cluster.indices.size()},
+                            {"centroid", vector_json(cluster.centroid)},
+                            {"bbox_min", vector_json(cluster.box.min())},
+                            {"bbox_max", vector_json(cluster.box.max())},
+                            {"prefilter", prefilter_reason(cluster.verdict)}});
+    }
+    return {{"clusters", clusters}};
+}
+
+/// The segmented points with a label field: cluster id, 0 for points in no cluster.
+PointCloud labeled_cloud(const SegmentedScan& scan, const Viewpoint& viewpoint) {
+    PointCloud cloud = PointCloud::unorganized(scan.points.cols());
+    cloud.points = scan.points;
+    cloud.label.assign(cloud.size(), 0);
+    for (std::size_t c = 0; c < scan.clusters.size(); ++c)
+        for (std::uint32_t i : scan.clusters[c].indices) cloud.label[i] = static_cast<std::uint32_t>(c + 1);
+    cloud.viewpoint = viewpoint;
+    return cloud;
+}
+
+void run_segment(SegmentOptions& options) {
+    const PointCloud scan = read_cloud(options.input);
+    SegmentationConfig& config = options.config;
+    config.voxel_grid = options.leaf > 0 ? std::optional(VoxelGridParams{options.leaf, 1}) : std::nullopt;
+    config.statistical_outliers =
+        options.sor_k > 0 ? std::optional(StatisticalOutlierParams{options.sor_k, options.sor_std}) : std::nullopt;
+    SegmentedScan segmented;
+    try {
+        segmented = segment_scan(scan.points, config);
+    } catch (const std::invalid_argument& error) {
+        throw CLI::ValidationError("segment", error.what());
+    }
+    const std::string json = clusters_json(segmented).dump(2) + "\n";
+    write_file_atomically(options.out_json, json);
+    if (!options.out_cloud.empty()) {
+        const std::optional<CloudFormat> format = format_for_extension(options.out_cloud);
+        write_cloud(options.out_cloud, labeled_cloud(segmented, scan.viewpoint), format.value_or(CloudFormat::PcdBinary));
+    }
+    std::size_t kept = 0;
+    for (const SegmentedCluster& cluster : segmented.clusters) kept += cluster.verdict == PrefilterVerdict::Kept;
+    std::cout << segmented.clusters.size() << " clusters (" << kept << " kept by the prefilter) from "
+              << segmented.points.cols() << " of " << scan.size() << " points; wrote " << options.out_json << "\n";
+}
+
+}  // namespace
+
+void add_segment_command(CLI::App& app) {
+    auto options = std::make_shared<SegmentOptions>();
+    CLI::App* command = app.add_subcommand(
+        "segment", "Segment a scan into clusters (outlier removal, voxel grid, ground removal, clustering, prefilter)");
+    command->add_option("IN", options->input, "Scan (PCD, PLY or XYZ), z up, floor at z = 0")->required();
+    command->add_option("--out-json", options->out_json, "Clusters as JSON")->required();
+    command->add_option("--out-cloud", options->out_cloud, "Segmented points with a label field (cluster id, 0 = none)");
+    command->add_option("--leaf", options->leaf, "Voxel grid leaf in metres (0: no downsampling)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+    command->add_option("--tolerance", options->config.clustering.tolerance, "Clustering distance in metres")
+        ->capture_default_str()->check(CLI::PositiveNumber);
+    command->add_option("--min-points", options->config.clustering.min_points, "Smallest cluster")->capture_default_str();
+    command->add_option("--max-points", options->config.clustering.max_points, "Largest cluster");
+    command->add_option("--ground-z", options->config.ground_z, "Points with z below this are removed as floor")
+        ->capture_default_str();
+    command->add_option("--sor-k", options->sor_k, "Statistical outlier removal neighbours (0: off)")->capture_default_str();
+    command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")->capture_default_str();
+    command->callback([options] { run_segment(*options); });
+}
+
+}  // namespace vpod::cli
