@@ -234,7 +234,8 @@ std::size_t block_top_k(const HistogramMatrixView& database, const float* group_
     std::size_t bounded = first;
     for (; bounded + rows_at_once <= last; bounded += rows_at_once)
         certified_lower_bounds<rows_at_once>(group_sums + bounded * group_stride, query.group_sums,
-                                             group_stride, query.bound_slack, bounds.data() + (bounded - first));
+                                             group_stride, query.bound_slack,
+                                             bounds.data() + (bounded - first));
     for (; bounded < last; ++bounded)
         certified_lower_bounds<1>(group_sums + bounded * group_stride, query.group_sums, group_stride,
                                   query.bound_slack, bounds.data() + (bounded - first));
@@ -317,7 +318,8 @@ std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std:
     float largest_row_mass = 0.0f;
     for (std::size_t row = 0; row < database.rows; ++row) {
         // NaN sums (bad rows) drop out here; their bounds are NaN and skip nothing anyway.
-        largest_row_mass = std::max(largest_row_mass, group_sum_total(group_sums + row * group_stride, group_stride));
+        const float row_mass = group_sum_total(group_sums + row * group_stride, group_stride);
+        largest_row_mass = std::max(largest_row_mass, row_mass);
     }
     std::vector<float> query_group_sums(query_count * group_stride);
     std::vector<Query> queries(query_count);

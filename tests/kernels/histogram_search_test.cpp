@@ -477,7 +477,8 @@ TEST(TopKBound, ExtremeMagnitudesAndCoarseBinsAreNotSkippedWrongly) {
         std::vector<float> histogram(24);
         for (std::size_t r = 0; r < 600; ++r) {
             for (float& value : histogram)
-                value = scale == 1.0f ? std::pow(10.0f, exponent(generator)) : scale * static_cast<float>(count(generator));
+                value = scale == 1.0f ? std::pow(10.0f, exponent(generator))
+                                      : scale * static_cast<float>(count(generator));
             (r < 590 ? database : queries).append(histogram);
         }
         expect_same_as_full_scan(database.view(), queries.view(), 5);
