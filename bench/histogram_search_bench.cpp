@@ -1,88 +1,11 @@
-// Chi-squared top-k search of VFH-sized histograms (308 bins), vpod at 1 and 2 threads.
-//
-// The paper's database is 224 + 1,068 model views, about 1,300 histograms; 10,000 rows shows how
-// the search scales. 50 queries, top 5. Data: VFH-shaped histograms (five blocks of 45, 45, 45,
-// 45 and 128 bins, each a noisy peak normalised to sum 100); queries are noisy copies of rows.
-// Names: BM_HistogramTopK/vpod/<rows>/<threads>.
+// Chi-squared top-k search, vpod at 1 and 2 threads (bench/support/histogram_search_cases.hpp).
 
-#include "vpod/kernels/histogram_search.hpp"
-
-#include <benchmark/benchmark.h>
-#include <tbb/global_control.h>
-
-#include <cmath>
-#include <cstdint>
-#include <random>
-#include <string>
-#include <vector>
+#include "support/histogram_search_cases.hpp"
 
 namespace {
 
-constexpr std::size_t vfh_bins = 308;
-constexpr std::size_t query_count = 50;
-constexpr std::size_t k = 5;
-
-std::vector<float> vfh_like(std::mt19937& generator) {
-    static constexpr std::size_t block_sizes[] = {45, 45, 45, 45, 128};
-    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    std::vector<float> histogram;
-    for (const std::size_t size : block_sizes) {
-        const float centre = unit(generator) * static_cast<float>(size);
-        const float width = 1.5f + unit(generator) * static_cast<float>(size) / 6.0f;
-        std::vector<float> block(size);
-        float total = 0.0f;
-        for (std::size_t i = 0; i < size; ++i) {
-            const float offset = (static_cast<float>(i) - centre) / width;
-            const float value = std::exp(-0.5f * offset * offset) * (0.7f + 0.6f * unit(generator));
-            block[i] = value < 0.02f ? 0.0f : value;
-            total += block[i];
-        }
-        for (const float value : block)
-            histogram.push_back(value * 100.0f / total);
-    }
-    return histogram;
-}
-
-struct SearchData {
-    vpod::HistogramMatrix database{vfh_bins};
-    vpod::HistogramMatrix queries{vfh_bins};
-};
-
-SearchData make_data(std::size_t rows) {
-    SearchData data;
-    std::mt19937 generator(7);
-    for (std::size_t r = 0; r < rows; ++r)
-        data.database.append(vfh_like(generator));
-    std::uniform_int_distribution<std::size_t> pick(0, rows - 1);
-    std::normal_distribution<float> noise(0.0f, 0.3f);
-    for (std::size_t q = 0; q < query_count; ++q) {
-        const auto source = data.database.row(pick(generator));
-        std::vector<float> query(source.begin(), source.end());
-        for (float& value : query)
-            value = value > 0.0f ? std::max(0.0f, value + noise(generator)) : 0.0f;
-        data.queries.append(query);
-    }
-    return data;
-}
-
-void top_k_vpod(benchmark::State& state, std::size_t rows, int threads) {
-    const SearchData data = make_data(rows);
-    const tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                                      static_cast<std::size_t>(threads));
-    for (auto _ : state)
-        benchmark::DoNotOptimize(vpod::top_k_batch(data.database.view(), data.queries.view(), k));
-    state.counters["queries/s"] =
-        benchmark::Counter(static_cast<double>(query_count), benchmark::Counter::kIsIterationInvariantRate);
-}
-
 const bool registered = [] {
-    for (const std::size_t rows : {std::size_t{1300}, std::size_t{10000}})
-        for (const int threads : {1, 2})
-            benchmark::RegisterBenchmark(
-                ("BM_HistogramTopK/vpod/" + std::to_string(rows) + "/" + std::to_string(threads)).c_str(),
-                top_k_vpod, rows, threads)
-                ->Unit(benchmark::kMicrosecond)
-                ->UseRealTime();
+    vpod::bench::register_vpod_top_k_benchmarks();
     return true;
 }();
 
