@@ -43,6 +43,9 @@ function(vpod_target_defaults target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wno-sign-conversion)
+  # No fused multiply-adds: the kernels reproduce PCL's float arithmetic operation for operation,
+  # and GCC would otherwise contract a * b + c under -march=native.
+  target_compile_options(${target} PRIVATE -ffp-contract=off)
   if(VPOD_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
