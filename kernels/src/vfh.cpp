@@ -1,6 +1,7 @@
 // VFH as pcl::VFHEstimation (features/impl/vfh.hpp) and pcl::computePairFeatures
-// (features/src/pfh.cpp) compute it in PCL 1.13: the same float and double operations on the
-// same Eigen 4-vectors, so that every bin index matches PCL's.
+// (features/src/pfh.cpp) compute it in PCL 1.13: per point the same float and double operations
+// PCL's Eigen 4-vector code performs, in the same order, so that every bin index matches PCL's;
+// they run on blocks of points at a time, which the compiler turns into SIMD.
 //
 // Parallelism without changing a bit: every contribution to a block is the same increment, so
 // a bin's float value depends only on how many contributions it got. Points are binned in
@@ -13,7 +14,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
-#include <Eigen/Geometry>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -56,128 +59,174 @@ Eigen::Vector4f as_normal(const Eigen::Matrix3Xf& normals, std::uint32_t index) 
     return {normals(0, index), normals(1, index), normals(2, index), 0.0f};
 }
 
-/// The Darboux-frame features of a pair: f1 = atan2(f1_y, f1_x) (kept as its two arguments so
-/// that the bin can often be found without the call), f2, f3 (cosines) and f4 (distance).
-struct PairFeatures {
-    float f1_y, f1_x, f2, f3, f4;
-};
-
-/// Whether PCL swaps the pair's roles: acos(|cosine1|) > acos(|cosine2|). acos is decreasing with
-/// slope at least 1 in magnitude and libm's acosf is within an ulp (1.2e-7 on [0, pi/2]), so
-/// cosines more than 1e-6 apart decide it without the calls; closer ones, and cosines beyond 1
-/// (where acosf gives NaN and PCL never swaps), ask acosf as PCL does.
-bool swaps_roles(float cosine1, float cosine2) {
-    const float a1 = std::fabs(cosine1), a2 = std::fabs(cosine2);
-    // Written without a data-dependent branch on the common path: the answer is a coin toss.
-    if (std::fabs(a2 - a1) > 1e-6f && a1 <= 1.0f && a2 <= 1.0f) return a2 > a1;
-    return std::acos(a1) > std::acos(a2);
-}
-
-/// The features of the pair (p1, n1), (p2, n2) as pcl::computePairFeatures computes them; false
-/// when the points coincide or the frame is degenerate. The normals' w must be 0.
-bool pair_features(const Eigen::Vector4f& p1, const Eigen::Vector4f& n1, const Eigen::Vector4f& p2,
-                   const Eigen::Vector4f& n2, PairFeatures& features) {
-    Eigen::Vector4f delta = p2 - p1;
-    delta[3] = 0.0f;
-    const float distance = delta.norm();
-    if (distance == 0.0f) return false;
-
-    const Eigen::Vector4f normals[2] = {n1, n2};
-    const float cosine1 = normals[0].dot(delta) / distance;
-    const float cosine2 = normals[1].dot(delta) / distance;
-    // The normal more orthogonal to the line becomes the source, so that the pair's features do
-    // not depend on which point is called first. Selected by index: the choice is unpredictable.
-    const int swap = swaps_roles(cosine1, cosine2) ? 1 : 0;
-    const Eigen::Vector4f& source = normals[swap];
-    const Eigen::Vector4f& target = normals[1 - swap];
-    const float signs[2] = {1.0f, -1.0f};
-    delta *= signs[swap];
-    const float third[2] = {cosine1, -cosine2};
-    const float f3 = third[swap];
-
-    Eigen::Vector4f v = delta.cross3(source);
-    v[3] = 0.0f;
-    const float v_norm = v.norm();
-    if (v_norm == 0.0f) return false;
-    v /= v_norm;
-    Eigen::Vector4f w = source.cross3(v);
-    v[3] = 0.0f;
-    w[3] = 0.0f;
-    features = {w.dot(target), source.dot(target), v.dot(target), f3, distance};
-    return true;
+/// Whether PCL swaps the pair's roles: acos(|cosine1|) > acos(|cosine2|), for the cosines the
+/// quick test of `bin_block` could not decide (closer than 1e-6, or beyond 1 where acosf gives NaN
+/// and PCL never swaps).
+bool swaps_roles_exactly(float cosine1, float cosine2) {
+    return std::acos(std::fabs(cosine1)) > std::acos(std::fabs(cosine2));
 }
 
 constexpr float kInverseTwoPi = 1.0f / (2.0f * static_cast<float>(std::numbers::pi));
 
+/// floor(value) clamped to [0, last], as PCL's bins clamp; NaN gives 0, as PCL's int cast does on
+/// x86. Truncation is floor on the non-negative values left after clamping, and unlike
+/// std::floor (a libm call on baseline x86-64) it vectorises.
+template <typename Real>
+int clamped_floor(Real value, Real last) {
+    return static_cast<int>(std::max(Real(0), std::min(value, last)));
+}
+
 /// PCL's bin of an angle in [-pi, pi], applied by PCL to the cosines f2, f3 as well.
-std::size_t angle_bin(float value) {
-    const double scaled = std::floor(
-        kShapeBins * ((static_cast<double>(value) + std::numbers::pi) * static_cast<double>(kInverseTwoPi)));
-    return static_cast<std::size_t>(std::clamp(scaled, 0.0, double(kShapeBins - 1)));
+int angle_bin(float value) {
+    return clamped_floor(
+        kShapeBins * ((static_cast<double>(value) + std::numbers::pi) * static_cast<double>(kInverseTwoPi)),
+        double(kShapeBins - 1));
 }
 
 /// atan(t) for t in [0, 1] to about 1e-10: one reduction to |t| <= tan(pi/8), then the Taylor
 /// series to t^21.
 double atan_unit(double t) {
-    const int reduced = t > 0.41421356237309503 ? 1 : 0;
-    const double arguments[2] = {t, (t - 1.0) / (t + 1.0)};
-    const double bases[2] = {0.0, std::numbers::pi / 4.0};
-    t = arguments[reduced];
+    const bool reduced = t > 0.41421356237309503;
+    t = reduced ? (t - 1.0) / (t + 1.0) : t;
     const double t2 = t * t;
     double series = 1.0 / 21.0;
     for (int k = 19; k >= 1; k -= 2) series = 1.0 / k - t2 * series;
-    return bases[reduced] + t * series;
+    return (reduced ? std::numbers::pi / 4.0 : 0.0) + t * series;
 }
 
-/// The bin of f1 = atan2f(y, x) exactly as PCL finds it. A double-precision angle decides unless
-/// it lies within 1e-5 of a bin edge (atan2f and the float f1 move it by under 4e-6 there); then
-/// atan2f itself is called, as PCL does.
-std::size_t atan2_bin(float y, float x) {
+/// The scaled f1 bin position 45 (atan2(y, x) + pi) / 2 pi from a double-precision angle (NaN
+/// when x = y = 0). Within 1e-5 of a bin edge atan2f and the float f1 may move it across (they
+/// move it by under 4e-6 there), so `bin_block` then calls atan2f as PCL does.
+double approximate_f1_position(float y, float x) {
     const double ax = std::fabs(static_cast<double>(x)), ay = std::fabs(static_cast<double>(y));
-    const double big = std::max(ax, ay);
-    if (big > 0.0) {
-        // Octant and half-plane fix-ups by table, not branches: signs are random.
-        const int steep = ay > ax ? 1 : 0;
-        const int left = x < 0.0f ? 1 : 0;
-        const double steep_base[2] = {0.0, std::numbers::pi / 2.0}, steep_sign[2] = {1.0, -1.0};
-        const double left_base[2] = {0.0, std::numbers::pi}, left_sign[2] = {1.0, -1.0};
-        double angle = atan_unit(std::min(ax, ay) / big);
-        angle = steep_base[steep] + steep_sign[steep] * angle;
-        angle = std::copysign(left_base[left] + left_sign[left] * angle, static_cast<double>(y));
-        const double scaled = kShapeBins * ((angle + std::numbers::pi) * static_cast<double>(kInverseTwoPi));
-        const double edge_distance = std::fabs(scaled - std::floor(scaled + 0.5));
-        if (edge_distance > 1e-5)
-            return static_cast<std::size_t>(std::clamp(std::floor(scaled), 0.0, double(kShapeBins - 1)));
+    const bool steep = ay > ax, left = x < 0.0f;
+    double angle = atan_unit(std::min(ax, ay) / std::max(ax, ay));
+    angle = (steep ? std::numbers::pi / 2.0 : 0.0) + (steep ? -1.0 : 1.0) * angle;
+    angle = std::copysign((left ? std::numbers::pi : 0.0) + (left ? -1.0 : 1.0) * angle, static_cast<double>(y));
+    return kShapeBins * ((angle + std::numbers::pi) * static_cast<double>(kInverseTwoPi));
+}
+
+/// Points are taken kBlock at a time into x/y/z arrays so that each step below runs as SIMD over
+/// the block. Every lane performs exactly the float operations that PCL's Eigen 4-vector code
+/// performs for its point, in the same order (a 4-vector dot is (x x' + z z') + (y y' + w w'));
+/// only where a sign of zero can reach atan2 is the w term kept, as "+ 0.0f".
+constexpr std::size_t kBlock = 16;
+using Lanes = std::array<float, kBlock>;
+using WideLanes = std::array<double, kBlock>;
+using LaneBins = std::array<int, kBlock>;
+
+/// Elementwise correctly rounded sqrt, as PCL's scalar sqrtf. Not std::sqrt, whose errno path keeps
+/// GCC from vectorising, nor Eigen's array sqrt, which under EIGEN_FAST_MATH (Eigen's default) is
+/// rsqrt plus one Newton step and can be an ulp off, enough to move a point across a bin edge.
+Lanes lane_sqrt(const Lanes& squares) {
+    Lanes roots;
+#if defined(__SSE__)
+    static_assert(kBlock % 4 == 0);
+    for (std::size_t i = 0; i < kBlock; i += 4)
+        _mm_storeu_ps(roots.data() + i, _mm_sqrt_ps(_mm_loadu_ps(squares.data() + i)));
+#else
+    for (std::size_t i = 0; i < kBlock; ++i) roots[i] = std::sqrt(squares[i]);
+#endif
+    return roots;
+}
+
+/// Bins the `count` (<= kBlock) points valid[first ...] against the cluster's centroid, as
+/// pcl::computePairFeatures(centroid, centroid normal, point, normal) and VFHEstimation's binning
+/// do. The centroid plays p1: the normal more orthogonal to the line becomes the source (PCL's
+/// swap), so that the features do not depend on which point is called first.
+void bin_block(const ClusterFrame& frame, const Points& points, const Eigen::Matrix3Xf& normals,
+               const Indices& valid, std::size_t first, std::size_t count, BinCounts& counts) {
+    Lanes dx, dy, dz, nx, ny, nz;
+    for (std::size_t lane = 0; lane < kBlock; ++lane) {
+        // Lanes past `count` repeat the last point; they are computed and never counted.
+        const std::uint32_t index = valid[first + std::min(lane, count - 1)];
+        dx[lane] = points(0, index) - frame.centroid[0];
+        dy[lane] = points(1, index) - frame.centroid[1];
+        dz[lane] = points(2, index) - frame.centroid[2];
+        nx[lane] = normals(0, index);
+        ny[lane] = normals(1, index);
+        nz[lane] = normals(2, index);
     }
-    return angle_bin(std::atan2(y, x));
-}
+    const float mx = frame.centroid_normal[0], my = frame.centroid_normal[1], mz = frame.centroid_normal[2];
+    const float ex = frame.view_direction[0], ey = frame.view_direction[1], ez = frame.view_direction[2];
 
-std::size_t size_bin(const ClusterFrame& frame, float distance) {
-    if (frame.normalize_distances) {
-        const double scaled =
-            std::floor(kShapeBins * (static_cast<double>(distance) / frame.distance_normaliser));
-        return static_cast<std::size_t>(std::clamp(scaled, 0.0, double(kShapeBins - 1)));
+    Lanes squares, cosine1, cosine2;
+    LaneBins viewpoint_bins, undecided, swap;
+    for (std::size_t i = 0; i < kBlock; ++i) squares[i] = (dx[i] * dx[i] + dz[i] * dz[i]) + dy[i] * dy[i];
+    const Lanes distance = lane_sqrt(squares);
+    for (std::size_t i = 0; i < kBlock; ++i) {
+        const double alpha = (static_cast<double>((nx[i] * ex + nz[i] * ez) + ny[i] * ey) + 1.0) * 0.5;
+        viewpoint_bins[i] = clamped_floor(alpha * kViewpointBins, double(kViewpointBins - 1));
+        cosine1[i] = ((mx * dx[i] + mz * dz[i]) + my * dy[i]) / distance[i];
+        cosine2[i] = ((nx[i] * dx[i] + nz[i] * dz[i]) + ny[i] * dy[i]) / distance[i];
+        // acos is decreasing with slope at least 1 in magnitude and acosf is within an ulp
+        // (1.2e-7 on [0, pi/2]), so cosines more than 1e-6 apart decide the swap without it.
+        const float a1 = std::fabs(cosine1[i]), a2 = std::fabs(cosine2[i]);
+        undecided[i] = !(std::fabs(a2 - a1) > 1e-6f && a1 <= 1.0f && a2 <= 1.0f);
+        swap[i] = a2 > a1;
     }
-    // pcl_round(float) of centimetres; distance >= 0.
-    const float centimetres = std::floor(distance * 100.0f + 0.5f);
-    return static_cast<std::size_t>(std::clamp(centimetres, 0.0f, float(kShapeBins - 1)));
-}
+    for (std::size_t i = 0; i < count; ++i)
+        if (undecided[i] && distance[i] != 0.0f) swap[i] = swaps_roles_exactly(cosine1[i], cosine2[i]);
 
-std::size_t viewpoint_bin(const ClusterFrame& frame, const Eigen::Vector4f& normal) {
-    const double alpha = (static_cast<double>(normal.dot(frame.view_direction)) + 1.0) * 0.5;
-    const double scaled = std::floor(alpha * kViewpointBins);
-    return static_cast<std::size_t>(std::clamp(scaled, 0.0, double(kViewpointBins - 1)));
-}
+    Lanes sx, sy, sz, tx, ty, tz, vx, vy, vz, f3;
+    for (std::size_t i = 0; i < kBlock; ++i) {
+        const bool s = swap[i] != 0;
+        sx[i] = s ? nx[i] : mx;
+        sy[i] = s ? ny[i] : my;
+        sz[i] = s ? nz[i] : mz;
+        tx[i] = s ? mx : nx[i];
+        ty[i] = s ? my : ny[i];
+        tz[i] = s ? mz : nz[i];
+        f3[i] = s ? -cosine2[i] : cosine1[i];
+        const float lx = s ? -dx[i] : dx[i], ly = s ? -dy[i] : dy[i], lz = s ? -dz[i] : dz[i];
+        vx[i] = ly * sz[i] - lz * sy[i];
+        vy[i] = lz * sx[i] - lx * sz[i];
+        vz[i] = lx * sy[i] - ly * sx[i];
+        squares[i] = (vx[i] * vx[i] + vz[i] * vz[i]) + vy[i] * vy[i];
+    }
+    const Lanes v_norm = lane_sqrt(squares);
 
-void bin_point(const ClusterFrame& frame, const Eigen::Vector4f& point, const Eigen::Vector4f& normal,
-               BinCounts& counts) {
-    ++counts[kViewpointBlock + viewpoint_bin(frame, normal)];
-    PairFeatures features;
-    if (!pair_features(frame.centroid, frame.centroid_normal, point, normal, features)) return;
-    ++counts[atan2_bin(features.f1_y, features.f1_x)];
-    ++counts[kShapeBins + angle_bin(features.f2)];
-    ++counts[2 * kShapeBins + angle_bin(features.f3)];
-    if (frame.fill_size_component) ++counts[kSizeBlock + size_bin(frame, features.f4)];
+    Lanes f1_y, f1_x;
+    LaneBins f1_bins, f2_bins, f3_bins, size_bins{};
+    WideLanes f1_position;
+    for (std::size_t i = 0; i < kBlock; ++i) {
+        const float ux = vx[i] / v_norm[i], uy = vy[i] / v_norm[i], uz = vz[i] / v_norm[i];
+        const float wx = sy[i] * uz - sz[i] * uy;
+        const float wy = sz[i] * ux - sx[i] * uz;
+        const float wz = sx[i] * uy - sy[i] * ux;
+        f1_y[i] = (wx * tx[i] + wz * tz[i]) + (wy * ty[i] + 0.0f);
+        f1_x[i] = (sx[i] * tx[i] + sz[i] * tz[i]) + (sy[i] * ty[i] + 0.0f);
+        const float f2 = (ux * tx[i] + uz * tz[i]) + uy * ty[i];
+        f2_bins[i] = angle_bin(f2);
+        f3_bins[i] = angle_bin(f3[i]);
+    }
+    for (std::size_t i = 0; i < kBlock; ++i) {
+        f1_position[i] = approximate_f1_position(f1_y[i], f1_x[i]);
+        f1_bins[i] = clamped_floor(f1_position[i], double(kShapeBins - 1));
+    }
+    if (frame.fill_size_component) {
+        for (std::size_t i = 0; i < kBlock; ++i)
+            size_bins[i] = frame.normalize_distances
+                               ? clamped_floor(kShapeBins * (static_cast<double>(distance[i]) /
+                                                             frame.distance_normaliser),
+                                               double(kShapeBins - 1))
+                               // pcl_round(float) of centimetres; distance >= 0.
+                               : clamped_floor(distance[i] * 100.0f + 0.5f, float(kShapeBins - 1));
+    }
+
+    for (std::size_t i = 0; i < count; ++i) {
+        ++counts[kViewpointBlock + viewpoint_bins[i]];
+        // PCL skips coincident points and degenerate frames.
+        if (distance[i] == 0.0f || v_norm[i] == 0.0f) continue;
+        const double position = f1_position[i];
+        const double edge_distance = std::fabs(position - clamped_floor(position + 0.5, 64.0));
+        // NaN (x = y = 0) fails the test too.
+        const int f1_bin = edge_distance > 1e-5 ? f1_bins[i] : angle_bin(std::atan2(f1_y[i], f1_x[i]));
+        ++counts[f1_bin];
+        ++counts[kShapeBins + f2_bins[i]];
+        ++counts[2 * kShapeBins + f3_bins[i]];
+        if (frame.fill_size_component) ++counts[kSizeBlock + size_bins[i]];
+    }
 }
 
 BinCounts add(BinCounts a, const BinCounts& b) {
@@ -259,8 +308,8 @@ VfhHistogram vfh_of_valid(const Points& points, const Eigen::Matrix3Xf& normals,
     const BinCounts counts = tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, valid.size(), kGrainSize), BinCounts{},
         [&](const tbb::blocked_range<std::size_t>& range, BinCounts partial) {
-            for (std::size_t i = range.begin(); i != range.end(); ++i)
-                bin_point(frame, as_point(points, valid[i]), as_normal(normals, valid[i]), partial);
+            for (std::size_t first = range.begin(); first < range.end(); first += kBlock)
+                bin_block(frame, points, normals, valid, first, std::min(kBlock, range.end() - first), partial);
             return partial;
         },
         add);
