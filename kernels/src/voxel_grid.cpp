@@ -18,6 +18,7 @@ namespace {
 // The work is cut into a fixed number of blocks, independent of the thread count, so that every
 // per-block count and prefix (and hence every output position) is the same on any machine.
 constexpr std::size_t kBlockSize = 16384;
+constexpr std::size_t kPrefetchDistance = 24;
 
 std::size_t block_count(std::size_t n) { return (n + kBlockSize - 1) / kBlockSize; }
 
@@ -127,6 +128,13 @@ std::int64_t checked_floor(float value) {
     return static_cast<std::int64_t>(floored);
 }
 
+/// floor() for a value make_grid has range-checked. std::floor is a libm call on baseline
+/// x86-64 (no SSE4.1 rounding), and three of them per point were most of the key pass.
+inline std::int64_t floor_to_integer(float value) {
+    const auto truncated = static_cast<std::int64_t>(value);
+    return truncated - (static_cast<float>(truncated) > value ? 1 : 0);
+}
+
 /// The grid over the finite points: origin cell, cells per axis, and the linear key of a point.
 struct Grid {
     float inverse_leaf;
@@ -138,7 +146,7 @@ struct Grid {
         std::uint64_t key = 0;
         for (int a = 0; a < 3; ++a)
             // In range: make_grid checked the floors of the bounds, and floor is monotonic.
-            key += static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(p[a] * inverse_leaf)) - origin[a]) *
+            key += static_cast<std::uint64_t>(floor_to_integer(p[a] * inverse_leaf) - origin[a]) *
                    stride[a];
         return key;
     }
@@ -204,6 +212,9 @@ void reduce_runs(const Points& points, const Item* sorted, std::size_t n, std::u
             if (last - i < min_count) continue;
             Eigen::Vector3f sum = Eigen::Vector3f::Zero();
             for (std::size_t j = i; j < last; ++j) {
+                // The sorted order visits points at random: fetch ahead to hide the cache misses,
+                // which otherwise take a third of the whole downsampling.
+                if (j + kPrefetchDistance < n) __builtin_prefetch(points.col(sorted[j + kPrefetchDistance].index()).data());
                 sum += points.col(sorted[j].index());
                 if (with_labels) result.voxel_of_point[sorted[j].index()] = static_cast<std::uint32_t>(voxel);
             }
