@@ -145,9 +145,9 @@ void check_coordinates(const PointCloud& cloud, const std::filesystem::path& fil
     const float* xyz = cloud.points.data();
     const std::size_t count = 3 * cloud.size();
     auto is_infinite = [](float value) { return (std::bit_cast<std::uint32_t>(value) & 0x7fffffffu) == 0x7f800000u; };
-    bool any_infinite = false;
-    for (std::size_t i = 0; i < count; ++i) any_infinite |= is_infinite(xyz[i]);
-    if (!any_infinite) return;
+    std::uint32_t infinite = 0;  // an integer reduction, which GCC vectorises (a bool one it does not)
+    for (std::size_t i = 0; i < count; ++i) infinite |= static_cast<std::uint32_t>(is_infinite(xyz[i]));
+    if (infinite == 0) return;
     for (std::size_t i = 0; i < count; ++i)
         if (is_infinite(xyz[i]))
             throw IoError(file, "point " + std::to_string(i / 3) + " has an infinite coordinate");
