@@ -7,6 +7,7 @@
 // 45 and 128 bins, each a noisy peak normalised to sum 100); queries are noisy copies of rows.
 
 #include "vpod/kernels/histogram_search.hpp"
+#include "../../tests/support/vfh_like_histograms.hpp"
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -19,31 +20,13 @@
 
 namespace vpod::bench {
 
+using vpod::test::vfh_like;
+
 
 constexpr std::size_t kHistogramBins = 308;
 constexpr std::size_t kQueryCount = 50;
 constexpr std::size_t kTopK = 5;
 
-inline std::vector<float> vfh_like(std::mt19937& generator) {
-    static constexpr std::size_t block_sizes[] = {45, 45, 45, 45, 128};
-    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    std::vector<float> histogram;
-    for (const std::size_t size : block_sizes) {
-        const float centre = unit(generator) * static_cast<float>(size);
-        const float width = 1.5f + unit(generator) * static_cast<float>(size) / 6.0f;
-        std::vector<float> block(size);
-        float total = 0.0f;
-        for (std::size_t i = 0; i < size; ++i) {
-            const float offset = (static_cast<float>(i) - centre) / width;
-            const float value = std::exp(-0.5f * offset * offset) * (0.7f + 0.6f * unit(generator));
-            block[i] = value < 0.02f ? 0.0f : value;
-            total += block[i];
-        }
-        for (const float value : block)
-            histogram.push_back(value * 100.0f / total);
-    }
-    return histogram;
-}
 
 struct SearchData {
     vpod::HistogramMatrix database{kHistogramBins};

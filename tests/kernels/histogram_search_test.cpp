@@ -1,4 +1,5 @@
 #include "vpod/kernels/histogram_search.hpp"
+#include "../support/vfh_like_histograms.hpp"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -16,6 +17,8 @@
 
 namespace vpod {
 namespace {
+
+using vpod::test::vfh_like;
 
 constexpr std::size_t vfh_bins = 308;
 const float inf = std::numeric_limits<float>::infinity();
@@ -341,26 +344,6 @@ std::vector<Match> full_scan(const HistogramMatrixView& database, std::span<cons
     return all;
 }
 
-std::vector<float> vfh_like(std::mt19937& generator) {
-    static constexpr std::size_t block_sizes[] = {45, 45, 45, 45, 128};
-    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    std::vector<float> histogram;
-    for (const std::size_t size : block_sizes) {
-        const float centre = unit(generator) * static_cast<float>(size);
-        const float width = 1.5f + unit(generator) * static_cast<float>(size) / 6.0f;
-        std::vector<float> block(size);
-        float total = 0.0f;
-        for (std::size_t i = 0; i < size; ++i) {
-            const float offset = (static_cast<float>(i) - centre) / width;
-            block[i] = std::exp(-0.5f * offset * offset) * (0.7f + 0.6f * unit(generator));
-            block[i] = block[i] < 0.02f ? 0.0f : block[i];
-            total += block[i];
-        }
-        for (const float value : block)
-            histogram.push_back(value * 100.0f / total);
-    }
-    return histogram;
-}
 
 // VFH-shaped rows, some repeated or with bins swapped inside a group of 8 (same group sums, so the
 // same bound, different distances); queries are noisy copies of rows, so most rows are skipped.

@@ -6,6 +6,7 @@
 // distances are within that tolerance of each other (a near-tie, counted and bounded below).
 
 #include "vpod/kernels/histogram_search.hpp"
+#include "../support/vfh_like_histograms.hpp"
 
 #include <flann/flann.hpp>
 #include <gtest/gtest.h>
@@ -21,6 +22,8 @@
 
 namespace vpod {
 namespace {
+
+using vpod::test::vfh_like;
 
 constexpr std::size_t vfh_bins = 308;
 constexpr double distance_tolerance = 1e-5;
@@ -38,28 +41,6 @@ HistogramMatrix uniform_histograms(std::size_t rows, std::uint32_t seed) {
     return matrix;
 }
 
-// VFH-shaped: blocks of 45, 45, 45, 45 and 128 bins (three angle histograms, the distance
-// histogram, the viewpoint histogram), each a noisy peak with empty tails, normalised to sum 100.
-std::vector<float> vfh_like(std::mt19937& generator) {
-    static constexpr std::size_t block_sizes[] = {45, 45, 45, 45, 128};
-    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    std::vector<float> histogram;
-    for (const std::size_t size : block_sizes) {
-        const float centre = unit(generator) * static_cast<float>(size);
-        const float width = 1.5f + unit(generator) * static_cast<float>(size) / 6.0f;
-        std::vector<float> block(size);
-        float total = 0.0f;
-        for (std::size_t i = 0; i < size; ++i) {
-            const float offset = (static_cast<float>(i) - centre) / width;
-            const float value = std::exp(-0.5f * offset * offset) * (0.7f + 0.6f * unit(generator));
-            block[i] = value < 0.02f ? 0.0f : value;
-            total += block[i];
-        }
-        for (float& value : block)
-            histogram.push_back(total > 0.0f ? value * 100.0f / total : 0.0f);
-    }
-    return histogram;
-}
 
 // Queries are noisy copies of database rows, as a seen object's descriptor is of its model's.
 void vfh_like_data(std::size_t rows, std::size_t query_count, std::uint32_t seed, HistogramMatrix& database,
