@@ -15,4 +15,5 @@ mkdir -p "$out"
 "$vpod" info "$out/cturtle.ply"
 # The descriptor stage on a real object scan (a milk carton): PCA normals, then the 308-bin VFH.
 "$vpod" vfh "$root/data/pcl/milk.pcd" --normal-k 10 --out "$out/milk_vfh.csv"
-cut -d, -f181-190 "$out/milk_vfh.csv" | sed 's/^/first viewpoint bins: /'
+awk -F, '{ for (i = 1; i <= NF; ++i) { if ($i != 0) ++nonzero; if (i > 180) viewpoint += $i }
+          printf "VFH: %d bins, %d non-zero, viewpoint block sums to %.3f\n", NF, nonzero, viewpoint }' "$out/milk_vfh.csv"
