@@ -90,11 +90,7 @@ public:
                 header_.points = parse_dimension(keyword, rest);
                 has_points = true;
             } else if (keyword == "VIEWPOINT") {
-                double v[7];
-                for (double& value : v)
-                    if (!parse_number(next_token(rest), value)) fail("VIEWPOINT needs 7 numbers");
-                header_.viewpoint.origin = {v[0], v[1], v[2]};
-                header_.viewpoint.orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+                if (!parse_viewpoint(rest, header_.viewpoint)) fail("VIEWPOINT needs 7 numbers");
             } else if (keyword == "DATA") {
                 const std::string_view mode = next_token(rest);
                 if (mode == "ascii") header_.data = PcdData::Ascii;
@@ -349,12 +345,7 @@ std::string encode_pcd(const PointCloud& cloud, CloudFormat format) {
     out += "\nHEIGHT ";
     out += std::to_string(cloud.height);
     out += "\nVIEWPOINT";
-    const Viewpoint& vp = cloud.viewpoint;
-    for (double value : {vp.origin.x(), vp.origin.y(), vp.origin.z(), vp.orientation.w(), vp.orientation.x(),
-                         vp.orientation.y(), vp.orientation.z()}) {
-        out += ' ';
-        append_number(out, value);
-    }
+    append_viewpoint(out, cloud.viewpoint);
     out += "\nPOINTS ";
     out += std::to_string(n);
     out += "\nDATA ";
@@ -387,19 +378,7 @@ std::string encode_pcd(const PointCloud& cloud, CloudFormat format) {
         out.append(reinterpret_cast<const char*>(sizes), sizeof sizes);
         out.append(reinterpret_cast<const char*>(packed.data()), packed_size);
     } else {
-        out.reserve(out.size() + n * fields.size() * 10);
-        const std::byte* row = raw.data();
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::byte* element = row + i * point_step;
-            bool first = true;
-            for (const FieldInfo& field : fields)
-                for (std::uint32_t e = 0; e < field.count; ++e, element += field.size) {
-                    if (!first) out += ' ';
-                    first = false;
-                    append_element(out, element, field.kind, field.size);
-                }
-            out += '\n';
-        }
+        append_ascii_rows(out, raw.data(), n, fields);
     }
     return out;
 }

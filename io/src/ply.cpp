@@ -431,12 +431,8 @@ void apply_vpod_comments(const PlyHeader& header, PointCloud& cloud, const std::
         if (next_token(rest) != "vpod") continue;
         const std::string_view topic = next_token(rest);
         if (topic == "viewpoint") {
-            double v[7];
-            for (double& value : v)
-                if (!parse_number(next_token(rest), value))
-                    throw IoError(file, "PLY comment 'vpod viewpoint' needs 7 numbers: " + quote(comment));
-            cloud.viewpoint.origin = {v[0], v[1], v[2]};
-            cloud.viewpoint.orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+            if (!parse_viewpoint(rest, cloud.viewpoint))
+                throw IoError(file, "PLY comment 'vpod viewpoint' needs 7 numbers: " + quote(comment));
         } else if (topic == "organized") {
             std::uint32_t width = 0, height = 0;
             if (!parse_number(next_token(rest), width) || !parse_number(next_token(rest), height))
@@ -500,12 +496,7 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
     std::string out = "ply\nformat ";
     out += format == CloudFormat::PlyAscii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
     out += "comment written by vpod\ncomment vpod viewpoint";
-    const Viewpoint& vp = cloud.viewpoint;
-    for (double value : {vp.origin.x(), vp.origin.y(), vp.origin.z(), vp.orientation.w(), vp.orientation.x(),
-                         vp.orientation.y(), vp.orientation.z()}) {
-        out += ' ';
-        append_number(out, value);
-    }
+    append_viewpoint(out, cloud.viewpoint);
     out += '\n';
     if (cloud.height > 1)
         out += "comment vpod organized " + std::to_string(cloud.width) + " " + std::to_string(cloud.height) +
@@ -535,16 +526,10 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
         out.append(reinterpret_cast<const char*>(rows.data()), rows.size());
         return out;
     }
-    out.reserve(out.size() + n * properties.size() * 10);
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::byte* element = rows.data() + i * row_size;
-        for (std::size_t p = 0; p < properties.size(); ++p) {
-            if (p > 0) out += ' ';
-            append_element(out, element, properties[p].kind, properties[p].size);
-            element += properties[p].size;
-        }
-        out += '\n';
-    }
+    std::vector<FieldInfo> row_fields;
+    for (const OutputProperty& property : properties)
+        row_fields.push_back({std::string(property.name), property.kind, property.size, 1});
+    append_ascii_rows(out, rows.data(), n, row_fields);
     return out;
 }
 

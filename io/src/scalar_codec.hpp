@@ -8,6 +8,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <span>
+#include <string>
+#include <string_view>
 
 namespace vpod::detail {
 
@@ -84,6 +87,49 @@ inline bool parse_element(std::string_view token, ScalarKind kind, unsigned size
 /// Appends one native-order element of a valid (kind, size) as shortest round-trip text.
 inline void append_element(std::string& out, const std::byte* element, ScalarKind kind, unsigned size) {
     visit_scalar_type(kind, size, [&](auto tag) { append_number(out, load_raw<decltype(tag)>(element, false)); });
+}
+
+/// Appends `count` native-order rows of `fields` as text: one row a line, every element
+/// separated by a space (PCD ascii and PLY ascii bodies).
+inline void append_ascii_rows(std::string& out, const std::byte* rows, std::size_t count,
+                              std::span<const FieldInfo> fields) {
+    std::size_t row_size = 0, elements = 0;
+    for (const FieldInfo& field : fields) {
+        row_size += std::size_t{field.size} * field.count;
+        elements += field.count;
+    }
+    out.reserve(out.size() + count * elements * 10);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::byte* element = rows + i * row_size;
+        bool first = true;
+        for (const FieldInfo& field : fields)
+            for (std::uint32_t e = 0; e < field.count; ++e, element += field.size) {
+                if (!first) out += ' ';
+                first = false;
+                append_element(out, element, field.kind, field.size);
+            }
+        out += '\n';
+    }
+}
+
+/// Appends " tx ty tz qw qx qy qz", shortest round-trip text (PCD VIEWPOINT, PLY comment).
+inline void append_viewpoint(std::string& out, const Viewpoint& viewpoint) {
+    const Eigen::Vector3d& t = viewpoint.origin;
+    const Eigen::Quaterniond& q = viewpoint.orientation;
+    for (double value : {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()}) {
+        out += ' ';
+        append_number(out, value);
+    }
+}
+
+/// Reads "tx ty tz qw qx qy qz" from the front of `rest`; false unless all seven are numbers.
+inline bool parse_viewpoint(std::string_view& rest, Viewpoint& viewpoint) {
+    double v[7];
+    for (double& value : v)
+        if (!parse_number(next_token(rest), value)) return false;
+    viewpoint.origin = {v[0], v[1], v[2]};
+    viewpoint.orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+    return true;
 }
 
 }  // namespace vpod::detail
