@@ -3,6 +3,7 @@
 //
 // office1: 640 x 480 organized RGB-D scan, x y z rgb. cturtle: 167,198 laser points, x y z intensity.
 
+#include "support/scratch_dir.hpp"
 #include "vpod/io/cloud_io.hpp"
 
 #include <benchmark/benchmark.h>
@@ -31,23 +32,13 @@ std::string_view extension(vpod::CloudFormat format) {
 /// The folder the benchmarks read from and write to; removed when the program exits.
 class Scratch {
 public:
-    Scratch() : dir_(fs::temp_directory_path() / ("vpod_io_bench_" + std::to_string(::getpid()))) {
-        fs::create_directories(dir_);
-    }
-    ~Scratch() {
-        std::error_code ignored;
-        fs::remove_all(dir_, ignored);
-    }
-    Scratch(const Scratch&) = delete;
-    Scratch& operator=(const Scratch&) = delete;
-
     fs::path file(std::string_view stem, std::string_view role, vpod::CloudFormat format) const {
-        return dir_ / (std::string(stem) + "_" + std::string(role) + "_" +
+        return dir_.path() / (std::string(stem) + "_" + std::string(role) + "_" +
                        std::string(vpod::format_name(format)) + std::string(extension(format)));
     }
 
 private:
-    fs::path dir_;
+    vpod::bench::ScratchDir dir_{"vpod_io_bench_"};
 };
 
 const Scratch& scratch() {

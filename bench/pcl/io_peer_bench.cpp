@@ -7,6 +7,7 @@
 // and BM_LoadPcd/pcl_blob/office1_compressed (pcl::PCLPointCloud2, PCL's reader without the
 // conversion to a point type).
 
+#include "../support/scratch_dir.hpp"
 #include "vpod/io/cloud_io.hpp"
 
 #include <pcl/PCLPointCloud2.h>
@@ -52,16 +53,6 @@ struct SampleFiles {
 /// Owns the folder of converted copies and removes it when the benchmark program exits.
 class ConvertedCopies {
 public:
-    ConvertedCopies() : dir_(fs::temp_directory_path() / ("vpod_pcl_bench_" + std::to_string(::getpid()))) {
-        fs::create_directories(dir_);
-    }
-    ~ConvertedCopies() {
-        std::error_code ignored;
-        fs::remove_all(dir_, ignored);
-    }
-    ConvertedCopies(const ConvertedCopies&) = delete;
-    ConvertedCopies& operator=(const ConvertedCopies&) = delete;
-
     SampleFiles make(std::string_view stem) const {
         const fs::path original = fs::path(VPOD_DATA_DIR) / "pcl" / (std::string(stem) + ".pcd");
         const vpod::PointCloud cloud = vpod::read_cloud(original);
@@ -70,7 +61,7 @@ public:
         files.paths[static_cast<std::size_t>(Encoding::Compressed)] = original;
         for (Encoding encoding : {Encoding::Binary, Encoding::Ascii}) {
             const fs::path copy =
-                dir_ / (std::string(stem) + "_" + std::string(encoding_name(encoding)) + ".pcd");
+                dir_.path() / (std::string(stem) + "_" + std::string(encoding_name(encoding)) + ".pcd");
             vpod::write_cloud(
                 copy, cloud,
                 encoding == Encoding::Binary ? vpod::CloudFormat::PcdBinary : vpod::CloudFormat::PcdAscii);
@@ -80,7 +71,7 @@ public:
     }
 
 private:
-    fs::path dir_;
+    vpod::bench::ScratchDir dir_{"vpod_pcl_bench_"};
 };
 
 /// Built on first use, so that listing or filtering benchmarks writes nothing.
