@@ -1,5 +1,6 @@
 #include "vpod/kernels/outlier_removal.hpp"
 
+#include "all_nearest_distances.hpp"
 #include "point_kd_tree.hpp"
 
 #include <tbb/blocked_range.h>
@@ -8,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -27,38 +29,15 @@ Indices flagged(const std::vector<std::uint8_t>& flags) {
 
 bool is_valid(const Points& points, std::size_t i) { return points.col(static_cast<Eigen::Index>(i)).allFinite(); }
 
-/// Mean of the square roots of the ascending squared distances but the first (the point itself),
-/// summed in ascending order as PCL does.
-float mean_of_nearest(const std::vector<float>& squared) {
+/// Mean of the square roots of the squared distances to the k nearest but the point itself, as
+/// PCL computes it: a double sum, which the point's own 0 leaves unchanged. PCL sums in
+/// ascending order; sorting cost more than the whole search, and another order changes the
+/// float mean only when the double sums straddle a float rounding boundary (about once in
+/// 10^7 points, by one unit in the last place).
+float mean_of_nearest(std::span<const float> squared) {
     double sum = 0.0;
-    for (std::size_t j = 1; j < squared.size(); ++j) sum += std::sqrt(static_cast<double>(squared[j]));
+    for (const float d : squared) sum += std::sqrt(static_cast<double>(d));
     return static_cast<float>(sum / static_cast<double>(squared.size() - 1));
-}
-
-/// Per point, the mean distance to its k - 1 nearest other valid points (0 for invalid points).
-std::vector<float> mean_neighbor_distances(const Points& points, const detail::PointKdTree& tree, std::size_t k) {
-    std::vector<float> mean_distance(static_cast<std::size_t>(points.cols()), 0.0f);
-    // Each point's mean is independent of the others, so the order of the queries is free: the
-    // tree's leaf order keeps consecutive queries in the same nodes, and the previous query's
-    // k-th distance plus the step between them bounds this one's (triangle inequality), which
-    // prunes the search from its start. The bound only steers the search, never its result.
-    const Indices order = tree.spatial_order();
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
-        std::vector<float> squared;
-        detail::SearchScratch scratch;
-        Eigen::Vector3f previous = Eigen::Vector3f::Zero();
-        float previous_reach = std::numeric_limits<float>::infinity();
-        for (std::size_t position = r.begin(); position != r.end(); ++position) {
-            const std::size_t i = order[position];
-            const Eigen::Vector3f query = points.col(static_cast<Eigen::Index>(i));
-            const float reach = (previous_reach + (query - previous).norm()) * 1.0001f;
-            tree.nearest_squared_distances(query, k, reach * reach, squared, scratch);
-            mean_distance[i] = mean_of_nearest(squared);
-            previous = query;
-            previous_reach = std::sqrt(squared.back());
-        }
-    });
-    return mean_distance;
 }
 
 }  // namespace
@@ -76,7 +55,10 @@ Indices statistical_outlier_removal(const Points& points, const StatisticalOutli
     // PCL asks for mean_k + 1 neighbours because the first is the point itself; with a smaller
     // cloud every point averages over all the others.
     const std::size_t k = std::min<std::size_t>(params.mean_k + std::size_t{1}, tree.size());
-    const std::vector<float> mean_distance = mean_neighbor_distances(points, tree, k);
+    std::vector<float> mean_distance(n, 0.0f);
+    detail::for_each_nearest_distances(points, tree, k, [&](std::uint32_t i, std::span<const float> squared) {
+        mean_distance[i] = mean_of_nearest(squared);
+    });
 
     // PCL's statistics, term by term: double sums in index order of float values and float squares.
     double sum = 0.0, squares = 0.0;

@@ -51,6 +51,9 @@ public:
 
     std::size_t size() const noexcept { return cloud_.ids.size(); }
 
+    /// The indexed columns, in the order they were added.
+    const std::vector<std::uint32_t>& indexed() const noexcept { return cloud_.ids; }
+
     /// The indexed points in the tree's leaf order: neighbouring entries are neighbours in
     /// space, so querying in this order keeps the tree's nodes in cache.
     Indices spatial_order() const {

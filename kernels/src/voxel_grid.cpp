@@ -1,7 +1,6 @@
 #include "vpod/kernels/voxel_grid.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include "radix_sort.hpp"
 
 #include <algorithm>
 #include <array>
@@ -15,74 +14,13 @@
 namespace vpod {
 namespace {
 
-// The work is cut into a fixed number of blocks, independent of the thread count, so that every
-// per-block count and prefix (and hence every output position) is the same on any machine.
-constexpr std::size_t kBlockSize = 16384;
+using detail::exclusive_scan;
+using detail::for_each_sort_block;
+using detail::sort_block_count;
+using detail::PackedKeyIndex;
+using detail::WideKeyIndex;
+
 constexpr std::size_t kPrefetchDistance = 24;
-
-std::size_t block_count(std::size_t n) { return (n + kBlockSize - 1) / kBlockSize; }
-
-template <class Body>
-void for_each_block(std::size_t n, const Body& body) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, block_count(n)), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b) body(b, b * kBlockSize, std::min(n, (b + 1) * kBlockSize));
-    });
-}
-
-/// Exclusive prefix sum in place; returns the total.
-std::size_t exclusive_scan(std::vector<std::size_t>& counts) {
-    std::size_t total = 0;
-    for (std::size_t& count : counts) total += std::exchange(count, total);
-    return total;
-}
-
-/// A voxel key and a point index. When the key fits in 32 bits both share one word (key high),
-/// which halves the bytes the sort moves; otherwise they are a pair.
-struct PackedItem {
-    std::uint64_t word;
-    std::uint64_t key() const { return word >> 32; }
-    std::uint32_t index() const { return static_cast<std::uint32_t>(word); }
-    static PackedItem make(std::uint64_t key, std::uint32_t index) { return {key << 32 | index}; }
-};
-
-struct WideItem {
-    std::uint64_t word;
-    std::uint32_t point;
-    std::uint64_t key() const { return word; }
-    std::uint32_t index() const { return point; }
-    static WideItem make(std::uint64_t key, std::uint32_t index) { return {key, index}; }
-};
-
-// Stable LSD radix sort on the key's low `key_bits` bits. Being stable, points of one voxel stay
-// in ascending index order, which fixes the order of the centroid sums. Digits are as narrow as
-// the pass count allows, to keep the scatter's write streams few.
-template <class Item>
-void radix_sort(std::unique_ptr<Item[]>& items, std::size_t n, int key_bits) {
-    constexpr int kMaxDigitBits = 11;
-    const int passes = (key_bits + kMaxDigitBits - 1) / kMaxDigitBits;
-    if (passes == 0) return;
-    const int digit_bits = (key_bits + passes - 1) / passes;
-    const std::size_t buckets = std::size_t{1} << digit_bits, blocks = block_count(n);
-    std::unique_ptr<Item[]> buffer(new Item[n]);
-    std::vector<std::size_t> offsets(blocks * buckets);
-    for (int pass = 0; pass < passes; ++pass) {
-        const int shift = pass * digit_bits;
-        const auto digit = [&](const Item& item) { return static_cast<std::size_t>(item.key() >> shift) & (buckets - 1); };
-        for_each_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
-            std::size_t* histogram = &offsets[b * buckets];
-            std::fill(histogram, histogram + buckets, std::size_t{0});
-            for (std::size_t i = begin; i < end; ++i) ++histogram[digit(items[i])];
-        });
-        std::size_t total = 0;
-        for (std::size_t d = 0; d < buckets; ++d)
-            for (std::size_t b = 0; b < blocks; ++b) total += std::exchange(offsets[b * buckets + d], total);
-        for_each_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
-            std::size_t* next = &offsets[b * buckets];
-            for (std::size_t i = begin; i < end; ++i) buffer[next[digit(items[i])]++] = items[i];
-        });
-        items.swap(buffer);
-    }
-}
 
 bool is_finite(const Points& points, std::size_t i) {
     return points.col(static_cast<Eigen::Index>(i)).allFinite();
@@ -97,8 +35,8 @@ struct Bounds {
 /// The bounds of the finite points, and how many finite points each block holds.
 Bounds finite_bounds(const Points& points, std::vector<std::size_t>& finite_per_block) {
     const std::size_t n = static_cast<std::size_t>(points.cols());
-    std::vector<Bounds> blocks(block_count(n));
-    for_each_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
+    std::vector<Bounds> blocks(sort_block_count(n));
+    for_each_sort_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
         Bounds bounds;
         for (std::size_t i = begin; i < end; ++i) {
             if (!is_finite(points, i)) continue;
@@ -175,7 +113,7 @@ std::unique_ptr<Item[]> keyed_finite_points(const Points& points, const Grid& gr
                                             std::size_t finite) {
     exclusive_scan(starts);
     std::unique_ptr<Item[]> items(new Item[finite]);
-    for_each_block(static_cast<std::size_t>(points.cols()), [&](std::size_t b, std::size_t begin, std::size_t end) {
+    for_each_sort_block(static_cast<std::size_t>(points.cols()), [&](std::size_t b, std::size_t begin, std::size_t end) {
         std::size_t out = starts[b];
         for (std::size_t i = begin; i < end; ++i)
             if (is_finite(points, i))
@@ -196,15 +134,15 @@ void reduce_runs(const Points& points, const Item* sorted, std::size_t n, std::u
     };
     const std::size_t min_count = std::max<std::uint32_t>(min_points, 1);
     // A run belongs to the block where it starts, even when it continues into the next.
-    std::vector<std::size_t> first_voxel(block_count(n));
-    for_each_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
+    std::vector<std::size_t> first_voxel(sort_block_count(n));
+    for_each_sort_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
         std::size_t count = 0;
         for (std::size_t i = begin; i < end; ++i)
             if (starts_run(i) && (min_count == 1 || run_end(i) - i >= min_count)) ++count;
         first_voxel[b] = count;
     });
     result.centroids.resize(3, static_cast<Eigen::Index>(exclusive_scan(first_voxel)));
-    for_each_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
+    for_each_sort_block(n, [&](std::size_t b, std::size_t begin, std::size_t end) {
         std::size_t voxel = first_voxel[b];
         for (std::size_t i = begin; i < end; ++i) {
             if (!starts_run(i)) continue;
@@ -227,7 +165,7 @@ template <class Item>
 void downsample(const Points& points, const Grid& grid, const Bounds& bounds, std::vector<std::size_t> finite_per_block,
                 const VoxelGridParams& params, VoxelGridResult& result, bool with_labels) {
     std::unique_ptr<Item[]> items = keyed_finite_points<Item>(points, grid, std::move(finite_per_block), bounds.finite);
-    radix_sort(items, bounds.finite, static_cast<int>(std::bit_width(grid.cells - 1)));
+    detail::radix_sort(items, bounds.finite, static_cast<int>(std::bit_width(grid.cells - 1)));
     reduce_runs(points, items.get(), bounds.finite, params.min_points_per_voxel, result, with_labels);
 }
 
@@ -245,9 +183,9 @@ VoxelGridResult compute(const Points& points, const VoxelGridParams& params, boo
     }
     const Grid grid = make_grid(bounds, params.leaf_size);
     if (grid.cells <= (std::uint64_t{1} << 32))
-        downsample<PackedItem>(points, grid, bounds, std::move(finite_per_block), params, result, with_labels);
+        downsample<PackedKeyIndex>(points, grid, bounds, std::move(finite_per_block), params, result, with_labels);
     else
-        downsample<WideItem>(points, grid, bounds, std::move(finite_per_block), params, result, with_labels);
+        downsample<WideKeyIndex>(points, grid, bounds, std::move(finite_per_block), params, result, with_labels);
     return result;
 }
 

@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -38,6 +39,56 @@ TEST(StatisticalOutlierRemoval, RemovesPlantedOutliersFromAPlane) {
     // but stay far below mean + 3 sigma, which the outliers inflate).
     for (std::uint32_t o = 3600; o < 3608; ++o) EXPECT_FALSE(std::binary_search(kept.begin(), kept.end(), o)) << o;
     EXPECT_EQ(kept, first_n(3600));
+}
+
+/// statistical_outlier_removal by definition: every distance, sorted, summed as PCL does.
+Indices brute_force_statistical_outliers(const Points& points, std::size_t mean_k, double std_multiplier) {
+    const Eigen::Index n = points.cols();
+    std::vector<double> mean(static_cast<std::size_t>(n));
+    std::vector<float> squared(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index j = 0; j < n; ++j) {
+            const Eigen::Vector3f d = points.col(i) - points.col(j);
+            squared[static_cast<std::size_t>(j)] = (d.x() * d.x() + d.y() * d.y()) + d.z() * d.z();
+        }
+        std::sort(squared.begin(), squared.end());
+        double sum = 0.0;
+        for (std::size_t j = 1; j <= mean_k; ++j) sum += std::sqrt(static_cast<double>(squared[j]));
+        mean[static_cast<std::size_t>(i)] = static_cast<float>(sum / static_cast<double>(mean_k));
+    }
+    double sum = 0.0, squares = 0.0;
+    for (const double d : mean) {
+        sum += d;
+        squares += d * d;
+    }
+    const double count = static_cast<double>(n);
+    const double threshold = sum / count + std_multiplier * std::sqrt((squares - sum * sum / count) / (count - 1.0));
+    Indices kept;
+    for (Eigen::Index i = 0; i < n; ++i)
+        if (mean[static_cast<std::size_t>(i)] <= threshold) kept.push_back(static_cast<std::uint32_t>(i));
+    return kept;
+}
+
+TEST(StatisticalOutlierRemoval, AgreesWithTheDefinitionAcrossDensities) {
+    // A dense 1 cm lattice (points on cell faces), a sparse 8 cm patch, a thin line, duplicated
+    // points and scattered strays: neighbourhoods of every size, found in the near block, the
+    // wide block or the tree.
+    std::mt19937 random(3);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    std::vector<Eigen::Vector3f> cloud;
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x) cloud.emplace_back(0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0.0f);
+    for (int i = 0; i < 600; ++i) cloud.emplace_back(1.0f + 1.6f * unit(random), 2.4f * unit(random), 0.3f);
+    for (int i = 0; i < 300; ++i) cloud.emplace_back(-1.0f, 0.005f * static_cast<float>(i), 1.0f);
+    for (int i = 0; i < 100; ++i) cloud.push_back(cloud[static_cast<std::size_t>(i * 17)]);
+    for (int i = 0; i < 40; ++i) cloud.emplace_back(4.0f * unit(random) - 2.0f, 4.0f * unit(random), 3.0f * unit(random));
+    Points points(3, static_cast<Eigen::Index>(cloud.size()));
+    for (std::size_t i = 0; i < cloud.size(); ++i) points.col(static_cast<Eigen::Index>(i)) = cloud[i];
+    for (const std::uint32_t mean_k : {5u, 20u, 50u}) {
+        const Indices expected = brute_force_statistical_outliers(points, mean_k, 0.5);
+        EXPECT_EQ(statistical_outlier_removal(points, {.mean_k = mean_k, .std_multiplier = 0.5}), expected) << mean_k;
+        EXPECT_LT(expected.size(), cloud.size()) << mean_k;
+    }
 }
 
 TEST(StatisticalOutlierRemoval, NaNPointsAreDroppedNotKept) {
