@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <limits>
 #include <random>
 #include <set>
@@ -123,6 +125,37 @@ TEST(VoxelGrid, EveryPointIsInsideItsVoxel) {
         EXPECT_LT((points.col(i) - result.centroids.col(v)).cwiseAbs().maxCoeff(), 0.05f);
     }
     for (std::size_t count : members) EXPECT_GT(count, 0u);
+}
+
+TEST(VoxelGrid, AgreesWithTheDefinitionWhateverTheLanesHold) {
+    // Non-finite coordinates scattered one at a time through the groups of four points the key
+    // pass reads together, negative coordinates, and a count that is not a multiple of four.
+    Points points = random_cloud(4003, 0.2f, 7);
+    std::mt19937 random(8);
+    std::uniform_int_distribution<Eigen::Index> column(0, points.cols() - 1);
+    std::uniform_int_distribution<int> axis(0, 2);
+    for (int i = 0; i < 300; ++i) points(axis(random), column(random)) = i % 3 == 0 ? std::numeric_limits<float>::infinity() : kNaN;
+    const float leaf = 0.01f, inverse_leaf = 1.0f / leaf;
+    // Voxels ordered z, then y, then x (PCL's linear index order); points summed in index order.
+    std::map<std::array<std::int64_t, 3>, std::pair<Eigen::Vector3f, int>> voxels;
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+        const Eigen::Vector3f p = points.col(i);
+        if (!p.allFinite()) continue;
+        const std::array<std::int64_t, 3> zyx{static_cast<std::int64_t>(std::floor(p.z() * inverse_leaf)),
+                                              static_cast<std::int64_t>(std::floor(p.y() * inverse_leaf)),
+                                              static_cast<std::int64_t>(std::floor(p.x() * inverse_leaf))};
+        auto& [sum, count] = voxels.try_emplace(zyx, Eigen::Vector3f::Zero(), 0).first->second;
+        sum += p;
+        ++count;
+    }
+    const Points centroids = voxel_grid(points, {.leaf_size = leaf});
+    ASSERT_EQ(static_cast<std::size_t>(centroids.cols()), voxels.size());
+    Eigen::Index v = 0;
+    for (const auto& [cell, voxel] : voxels) {
+        const Eigen::Vector3f expected = voxel.first / static_cast<float>(voxel.second);
+        EXPECT_EQ(centroids.col(v), expected) << "voxel " << v;
+        ++v;
+    }
 }
 
 TEST(VoxelGrid, SameResultOnOneAndTwoThreads) {
