@@ -3,7 +3,7 @@ find_package(benchmark REQUIRED)
 file(GLOB vpod_bench_sources CONFIGURE_DEPENDS *.cpp)
 add_executable(vpod_bench ${vpod_bench_sources})
 vpod_target_defaults(vpod_bench)
-target_link_libraries(vpod_bench PRIVATE vpod::kernels TBB::tbb benchmark::benchmark_main)
+target_link_libraries(vpod_bench PRIVATE vpod::engine vpod::scanner TBB::tbb benchmark::benchmark_main)
 target_compile_definitions(vpod_bench PRIVATE VPOD_DATA_DIR="${VPOD_DATA_DIR}")
 
 if(PCL_FOUND)

@@ -1,5 +1,7 @@
 // Runs the vpod program as a user would and checks its output and exit status.
 
+#include "vpod/io/cloud_io.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -182,6 +184,125 @@ TEST_F(VpodCli, VfhRefusesAClusterWithoutValidPoints) {
     EXPECT_EQ(result.status, 2);
     EXPECT_NE(result.err.find("nan.pcd"), std::string::npos) << result.err;
     EXPECT_FALSE(std::filesystem::exists(dir_ / "vfh.csv"));
+}
+
+/// A small scene: a table 2.5 m ahead with a chair behind it, a box beside them.
+std::filesystem::path write_scan_scene(const std::filesystem::path& dir) {
+    std::ofstream(dir / "scene.json") << R"({
+        "sensor": {"position": [0, 0, 1.5], "seed": 3, "step_deg": 0.5, "tilt_step_deg": 1},
+        "objects": [
+            {"builtin": "round_table", "position": [2.5, 0, 0]},
+            {"builtin": "office_chair", "class": "chair", "position": [3.3, 0.1, 0], "yaw_deg": 180},
+            {"builtin": "box", "position": [2, -1.5, 0], "yaw_deg": 20}
+        ]})";
+    return dir / "scene.json";
+}
+
+TEST_F(VpodCli, ScanWritesALabelledCloudAndItsGroundTruth) {
+    const std::filesystem::path scene = write_scan_scene(dir_);
+    const RunResult result = run("scan " + scene.string() + " --out " + (dir_ / "scan.pcd").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    const vpod::PointCloud cloud = vpod::read_cloud(dir_ / "scan.pcd");
+    const nlohmann::json truth = nlohmann::json::parse(slurp(dir_ / "scan.gt.json"));
+    ASSERT_EQ(cloud.label.size(), cloud.size());
+    std::map<std::uint32_t, std::size_t> counted;
+    for (std::uint32_t label : cloud.label) ++counted[label];
+    EXPECT_EQ(truth["points"], cloud.size());
+    EXPECT_EQ(truth["floor_points"], counted[0]);
+    ASSERT_EQ(truth["objects"].size(), 3u);
+    std::size_t objects = 0;
+    for (const nlohmann::json& object : truth["objects"]) {
+        EXPECT_EQ(object["points"], counted[object["id"].get<std::uint32_t>()]) << object.dump();
+        EXPECT_GT(object["points"].get<std::size_t>(), 0u) << object.dump();
+        objects += object["points"].get<std::size_t>();
+    }
+    EXPECT_EQ(objects + counted[0], cloud.size());
+    EXPECT_EQ(truth["objects"][0]["class"], "table");
+    EXPECT_EQ(truth["objects"][1]["type"], "office_chair");
+    EXPECT_LT(truth["objects"][1]["visible_fraction"].get<double>(), 1.0);  // partly behind the table
+    EXPECT_DOUBLE_EQ(cloud.viewpoint.origin.z(), 1.5);
+
+    // The same scene scans to the same bytes.
+    ASSERT_EQ(run("scan " + scene.string() + " --out " + (dir_ / "again.pcd").string()).status, 0);
+    EXPECT_EQ(slurp(dir_ / "again.pcd"), slurp(dir_ / "scan.pcd"));
+}
+
+TEST_F(VpodCli, ScanOfABadSceneNamesTheFileAndPathAndWritesNothing) {
+    const std::map<std::string, std::string> cases = {
+        {"/objects/0/colour", R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"builtin": "box", "position": [2, 0, 0], "colour": 1}]})"},
+        {"/objects/0/position", R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"builtin": "box", "position": "here"}]})"},
+        {"/objects/0/mesh", R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"mesh": "none.obj", "class": "chair", "position": [2, 0, 0]}]})"},
+        {"/sensor/position", R"({"sensor": {"position": [2, 0, 0.2]}, "objects": [{"builtin": "box", "position": [2, 0, 0]}]})"},
+        {"/objects/1", R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"builtin": "box", "position": [2, 0, 0]}, {"builtin": "box", "position": [2, 0, 0]}]})"},
+    };
+    for (const auto& [pointer, text] : cases) {
+        std::ofstream(dir_ / "bad.json") << text;
+        const RunResult result = run("scan " + (dir_ / "bad.json").string() + " --out " + (dir_ / "bad.pcd").string());
+        EXPECT_EQ(result.status, 2) << pointer;
+        EXPECT_NE(result.err.find((dir_ / "bad.json").string() + ": " + pointer + ": "), std::string::npos) << result.err;
+        EXPECT_FALSE(std::filesystem::exists(dir_ / "bad.pcd")) << pointer;
+        EXPECT_FALSE(std::filesystem::exists(dir_ / "bad.gt.json")) << pointer;
+    }
+}
+
+TEST_F(VpodCli, SynthOfficeIsDeterministicForASeed) {
+    const std::string a = (dir_ / "a").string(), b = (dir_ / "b").string();
+    ASSERT_EQ(run("synth office --count 2 --seed 5 --out " + a).status, 0);
+    const RunResult json_only = run("synth office --count 2 --seed 5 --json-only --out " + b);
+    ASSERT_EQ(json_only.status, 0) << json_only.err;
+    for (const char* name : {"office_01", "office_02"}) {
+        EXPECT_EQ(slurp(dir_ / "a" / (std::string(name) + ".json")), slurp(dir_ / "b" / (std::string(name) + ".json")));
+        EXPECT_TRUE(std::filesystem::exists(dir_ / "a" / (std::string(name) + ".pcd")));
+        EXPECT_FALSE(std::filesystem::exists(dir_ / "b" / (std::string(name) + ".pcd")));
+    }
+    EXPECT_NE(slurp(dir_ / "a" / "office_01.json"), slurp(dir_ / "a" / "office_02.json"));
+    // A written scene scans to exactly the cloud synth wrote.
+    ASSERT_EQ(run("scan " + (dir_ / "b" / "office_01.json").string() + " --out " + (dir_ / "b" / "office_01.pcd").string()).status, 0);
+    EXPECT_EQ(slurp(dir_ / "b" / "office_01.pcd"), slurp(dir_ / "a" / "office_01.pcd"));
+    EXPECT_EQ(slurp(dir_ / "b" / "office_01.gt.json"), slurp(dir_ / "a" / "office_01.gt.json"));
+}
+
+TEST_F(VpodCli, AcquireWrites112LabelledViewsAndAManifest) {
+    const RunResult result = run("acquire --object " + data("reference/chair.json") + " --out " + (dir_ / "chair").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    const nlohmann::json manifest = nlohmann::json::parse(slurp(dir_ / "chair" / "manifest.json"));
+    EXPECT_EQ(manifest["class"], "chair");
+    EXPECT_EQ(manifest["source"]["builtin"], "four_leg_chair");
+    ASSERT_EQ(manifest["scans"].size(), 112u);
+    std::map<double, int> per_distance;
+    for (const nlohmann::json& scan : manifest["scans"]) {
+        ++per_distance[scan["distance_m"].get<double>()];
+        EXPECT_EQ(scan["class"], "chair");
+        EXPECT_EQ(scan["object"], "chair");
+    }
+    EXPECT_EQ(per_distance, (std::map<double, int>{{0.86, 16}, {1.09, 16}, {1.35, 16}, {1.66, 16}, {2.06, 16}, {2.59, 16}, {3.37, 16}}));
+    EXPECT_EQ(manifest["scans"][17]["file"], "chair_d109_r0225.pcd");
+    EXPECT_DOUBLE_EQ(manifest["scans"][17]["rotation_deg"].get<double>(), 22.5);
+    for (std::size_t i : {0u, 57u, 111u}) {
+        const nlohmann::json& scan = manifest["scans"][i];
+        const vpod::PointCloud cloud = vpod::read_cloud(dir_ / "chair" / scan["file"].get<std::string>());
+        EXPECT_EQ(cloud.size(), scan["points"].get<std::size_t>());
+        EXPECT_GT(cloud.size(), 100u);
+        for (std::uint32_t label : cloud.label) ASSERT_EQ(label, 1u);  // no floor
+    }
+}
+
+TEST_F(VpodCli, AcquireListsTheBuiltinsAndRefusesBadObjects) {
+    const RunResult list = run("acquire --list");
+    ASSERT_EQ(list.status, 0);
+    EXPECT_NE(list.out.find("office_chair (chair)"), std::string::npos) << list.out;
+    EXPECT_NE(list.out.find("round_table (table)"), std::string::npos);
+    EXPECT_NE(list.out.find("armrests"), std::string::npos);
+
+    const RunResult unknown = run("acquire --builtin sofa --out " + (dir_ / "sofa").string());
+    EXPECT_EQ(unknown.status, 2);
+    EXPECT_NE(unknown.err.find("sofa"), std::string::npos) << unknown.err;
+    const RunResult range = run("acquire --builtin box --param height=9 --out " + (dir_ / "box").string());
+    EXPECT_EQ(range.status, 2);
+    EXPECT_NE(range.err.find("/params/height"), std::string::npos) << range.err;
+    EXPECT_EQ(run("acquire --mesh " + data("meshes/aws_ChairA_01.obj") + " --out " + (dir_ / "mesh").string()).status, 1);
+    EXPECT_EQ(run("acquire --builtin box --mesh x.obj --out " + (dir_ / "both").string()).status, 1);
+    for (const char* out : {"sofa", "box", "mesh", "both"}) EXPECT_FALSE(std::filesystem::exists(dir_ / out)) << out;
 }
 
 }  // namespace

@@ -1,7 +1,11 @@
 #pragma once
 // Each subcommand of the vpod program registers itself on the top-level app.
 
+#include "vpod/scanner/scene.hpp"
+
 #include <CLI/CLI.hpp>
+
+#include <filesystem>
 
 namespace vpod::cli {
 
@@ -12,5 +16,15 @@ void add_info_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
 void add_segment_command(CLI::App& app);
 void add_vfh_command(CLI::App& app);
+void add_scan_command(CLI::App& app);
+void add_synth_command(CLI::App& app);
+void add_acquire_command(CLI::App& app);
+
+/// `scan.pcd` -> `scan.gt.json`: where a scan's ground truth goes.
+std::filesystem::path ground_truth_path(const std::filesystem::path& cloud);
+
+/// Scans a loaded scene and writes the cloud (format from its extension) and its ground truth;
+/// both are encoded before either file is touched. Shared by `vpod scan` and `vpod synth`.
+scanner::Scan write_scan(const scanner::LoadedScene& loaded, const std::filesystem::path& cloud_path);
 
 }  // namespace vpod::cli

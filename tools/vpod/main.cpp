@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
     vpod::cli::add_convert_command(app);
     vpod::cli::add_segment_command(app);
     vpod::cli::add_vfh_command(app);
+    vpod::cli::add_scan_command(app);
+    vpod::cli::add_synth_command(app);
+    vpod::cli::add_acquire_command(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& error) {

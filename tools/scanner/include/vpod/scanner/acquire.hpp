@@ -1,0 +1,63 @@
+#pragma once
+// Model acquisition as in the paper (section V): one object alone, scanned from 7 distances
+// x 16 rotations, floor points removed. These full views are what the model database is
+// built from.
+//
+// The paper says the distances give "a constant vertical viewpoint change on the obstacle of
+// 9 deg" for a sensor 1.5 m high. They do not: the elevation of the line of sight to the
+// object's foot, atan(1.5 / d), is 60.2, 54.0, 48.0, 42.0, 36.0, 30.0, 24.0 deg, i.e. the
+// distances are d_k = 1.5 tan(30 + 6 k deg) and the step is 6 deg. We keep the paper's
+// distances (they are what the database was built from) and report the real angles.
+
+#include "vpod/io/mesh.hpp"
+#include "vpod/io/point_cloud.hpp"
+#include "vpod/scanner/scanner.hpp"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace vpod::scanner {
+
+/// The paper's acquisition distances, metres from the sensor's foot to the object's origin.
+inline constexpr std::array<double, 7> kPaperDistances{0.86, 1.09, 1.35, 1.66, 2.06, 2.59, 3.37};
+
+struct AcquireConfig {
+    /// The default laser, but looking down to -85 deg: at 0.86 m the near edge of a table is
+    /// only a few centimetres from the sensor's foot, far below the default -60 deg.
+    SensorModel sensor = [] {
+        SensorModel model;
+        model.tilt_min_deg = -85;
+        return model;
+    }();
+    std::vector<double> distances_m{kPaperDistances.begin(), kPaperDistances.end()};
+    int rotations = 16;  ///< evenly spaced over 360 deg: 22.5 deg steps
+};
+
+/// One view. The cloud is in the world frame (floor z = 0, sensor at config.sensor.position,
+/// VIEWPOINT set), label 1 on every point: the object's points only.
+struct AcquiredView {
+    PointCloud cloud;
+    std::size_t distance_index = 0, rotation_index = 0;
+    double distance_m = 0;
+    double rotation_deg = 0;   ///< 0: the object's front (+x of its frame) faces the sensor
+    double elevation_deg = 0;  ///< viewing_elevation_deg of this distance
+};
+
+/// Degrees below the horizontal of the line from the sensor to the floor point `distance_m`
+/// ahead of the sensor's foot: atan(height / distance).
+double viewing_elevation_deg(const SensorModel& sensor, double distance_m);
+
+/// Places `object` (object frame, mesh_ops.hpp) `distance_m` ahead of the sensor along its
+/// heading, turned by `rotation_deg` from facing the sensor: the object pose of a view.
+Eigen::Isometry3f acquisition_pose(const SensorModel& sensor, double distance_m, double rotation_deg);
+
+/// distances x rotations views, distance-major, each a scan of the object alone on the floor
+/// with the floor's points dropped. The sensor's seed is varied per view (hash of seed and
+/// view index). Throws std::invalid_argument for a mesh without triangles, a non-positive or
+/// non-finite distance, rotations < 1, or a bad sensor.
+std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfig& config = {});
+
+}  // namespace vpod::scanner

@@ -1,0 +1,117 @@
+#pragma once
+// The synthetic laser scanner: a Hokuyo UTM-30LX nodding on a pan-tilt unit, ray cast with
+// Embree into a world of labelled triangle meshes. It stands in for the paper's real scans
+// (section V), so its errors (noise, jitter, mixed pixels, dropouts) are modelled on that laser.
+
+#include "vpod/io/mesh.hpp"
+#include "vpod/io/point_cloud.hpp"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+
+namespace vpod::scanner {
+
+/// The laser and its pan-tilt unit. Angles in degrees, lengths in metres, world frame z up.
+///
+/// Ray grid: azimuth runs -fov/2 .. +fov/2 in steps of step_deg about the heading (yaw_deg,
+/// counter-clockwise from +x), tilt runs tilt_min .. tilt_max in steps of tilt_step_deg; both
+/// ends are included while they fit (defaults: 1081 x 161 = 174,041 rays). Each scan line is
+/// the horizontal line pitched about the sensor's y axis, as a nodding laser moves: negative
+/// tilt looks down in front of the sensor (and up behind it, beyond +-90 deg azimuth).
+struct SensorModel {
+    Eigen::Vector3f position{0, 0, 1.5f};
+    float yaw_deg = 0;
+    float fov_deg = 270, step_deg = 0.25f;
+    float tilt_min_deg = -60, tilt_max_deg = 20, tilt_step_deg = 0.5f;
+    float min_range = 0.1f, max_range = 30;
+    /// Gaussian range error (the UTM-30LX's datasheet gives +-30 mm to 10 m).
+    float range_noise_sigma = 0.01f;
+    /// Gaussian error of each ray's azimuth and tilt: encoder and servo play of the unit.
+    float angular_jitter_deg = 0.02f;
+    /// Full cone angle of the beam. A second ray, offset at random within this cone, probes
+    /// for a depth edge inside the beam's footprint.
+    float beam_divergence_deg = 0.25f;
+    /// When the probe's range differs from the main ray's by more than mixed_pixel_min_gap,
+    /// the return is, with this probability, a mixed pixel: a range drawn uniformly between
+    /// the two surfaces, as a phase-shift or pulse laser averages the two echoes.
+    float mixed_pixel_probability = 0.5f;
+    float mixed_pixel_min_gap = 0.05f;
+    /// Returns lost at random (dark or specular spots), independent of the geometry.
+    float dropout_probability = 0.01f;
+    /// Returns lost because the beam meets the surface too obliquely (angle between the ray
+    /// and the surface normal above this); 90 keeps every grazing return.
+    float max_incidence_deg = 85;
+    /// Every random draw is a hash of (seed, ray index, draw): the same seed gives the same
+    /// cloud, bit for bit, on any number of threads.
+    std::uint64_t seed = 1;
+};
+
+/// Throws std::invalid_argument naming the field ("step_deg must be > 0") when a value is not
+/// finite, out of range, or the sweep would exceed 20 million rays.
+void validate(const SensorModel& sensor);
+
+/// One object of the world. The mesh is already in the world frame; label 0 means background.
+struct LabeledMesh {
+    TriangleMesh mesh;
+    std::uint32_t label;
+};
+
+struct Scan;
+
+/// The first surface along a ray.
+struct RayHit {
+    float range;          ///< metres from the ray origin
+    std::uint32_t label;  ///< the hit mesh's label (0 for the floor)
+};
+
+/// The Embree scene of a world, built once and scanned many times. Const members are safe to
+/// call from any number of threads at once. The meshes are copied: the spans need not outlive
+/// the world. Move-only.
+class ScanWorld {
+public:
+    /// with_floor adds the plane z = 0 (a square 2 km wide) with label 0. Throws
+    /// std::invalid_argument for a non-finite vertex or a triangle index outside its mesh;
+    /// meshes without triangles are allowed and never hit.
+    explicit ScanWorld(std::span<const LabeledMesh> objects, bool with_floor = true);
+    ~ScanWorld();
+    ScanWorld(ScanWorld&&) noexcept;
+    ScanWorld& operator=(ScanWorld&&) noexcept;
+
+    /// The exact first hit of one ray (no noise) between min_range and max_range, or nothing.
+    /// The direction need not be unit length. Throws std::invalid_argument for a zero or
+    /// non-finite direction or origin.
+    std::optional<RayHit> first_hit(const Eigen::Vector3f& origin,
+                                    const Eigen::Vector3f& direction, float min_range = 0,
+                                    float max_range = 1e30f) const;
+
+    std::size_t triangle_count() const noexcept;
+
+private:
+    struct Impl;
+    friend Scan scan(const ScanWorld& world, const SensorModel& sensor);
+    std::unique_ptr<Impl> impl_;
+};
+
+struct Scan {
+    /// x y z + label, unorganized, in ray order (tilt line by line, azimuth within a line);
+    /// viewpoint = sensor_viewpoint(sensor). Rays without a return are dropped.
+    PointCloud cloud;
+    std::map<std::uint32_t, std::size_t> points_per_label;  ///< only labels with points
+    std::size_t rays_cast = 0;  ///< beams of the sweep (the edge probes are not counted)
+};
+
+/// One full pan-tilt sweep, parallel over scan lines with oneTBB (honours
+/// tbb::global_control). A mixed pixel takes the label of the surface nearer its range.
+/// Throws std::invalid_argument as validate() does.
+Scan scan(const ScanWorld& world, const SensorModel& sensor);
+
+/// The PCD VIEWPOINT of the sensor: its position, and its heading as a rotation about z.
+Viewpoint sensor_viewpoint(const SensorModel& sensor);
+
+}  // namespace vpod::scanner

@@ -1,0 +1,78 @@
+#include "vpod/scanner/acquire.hpp"
+
+#include "vpod/scanner/mesh_ops.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace vpod::scanner {
+namespace {
+
+/// SplitMix64 finaliser: a view's seed from the acquisition seed and the view index.
+std::uint64_t mix(std::uint64_t seed, std::uint64_t index) {
+    std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * (index + 1);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/// The points of `scan` that are not the floor (label 0), viewpoint kept.
+PointCloud without_floor(const PointCloud& cloud) {
+    std::size_t kept = 0;
+    for (std::uint32_t label : cloud.label) kept += label != 0;
+    PointCloud object = PointCloud::unorganized(kept);
+    object.label.reserve(kept);
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        if (cloud.label[i] == 0) continue;
+        object.points.col(static_cast<Eigen::Index>(out++)) = cloud.points.col(static_cast<Eigen::Index>(i));
+        object.label.push_back(cloud.label[i]);
+    }
+    object.viewpoint = cloud.viewpoint;
+    return object;
+}
+
+}  // namespace
+
+double viewing_elevation_deg(const SensorModel& sensor, double distance_m) {
+    return std::atan2(static_cast<double>(sensor.position.z()), distance_m) * 180.0 / std::numbers::pi;
+}
+
+Eigen::Isometry3f acquisition_pose(const SensorModel& sensor, double distance_m, double rotation_deg) {
+    const double heading = static_cast<double>(sensor.yaw_deg) * std::numbers::pi / 180.0;
+    const Eigen::Vector3f position(sensor.position.x() + static_cast<float>(distance_m * std::cos(heading)),
+                                   sensor.position.y() + static_cast<float>(distance_m * std::sin(heading)), 0.0f);
+    // Yaw 180 deg past the heading turns the object's front (+x) back towards the sensor.
+    return object_pose(position, static_cast<float>(static_cast<double>(sensor.yaw_deg) + 180.0 + rotation_deg));
+}
+
+std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfig& config) {
+    if (object.triangle_count() == 0) throw std::invalid_argument("acquire: the object mesh has no triangles");
+    if (config.rotations < 1) throw std::invalid_argument("acquire: rotations must be >= 1");
+    for (double d : config.distances_m)
+        if (!std::isfinite(d) || d <= 0) throw std::invalid_argument("acquire: distances must be finite and > 0");
+    validate(config.sensor);
+
+    std::vector<AcquiredView> views;
+    views.reserve(config.distances_m.size() * static_cast<std::size_t>(config.rotations));
+    for (std::size_t k = 0; k < config.distances_m.size(); ++k)
+        for (std::size_t r = 0; r < static_cast<std::size_t>(config.rotations); ++r) {
+            AcquiredView view;
+            view.distance_index = k;
+            view.rotation_index = r;
+            view.distance_m = config.distances_m[k];
+            view.rotation_deg = 360.0 * static_cast<double>(r) / config.rotations;
+            view.elevation_deg = viewing_elevation_deg(config.sensor, view.distance_m);
+            const LabeledMesh placed[] = {
+                {transformed(object, acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)), 1}};
+            SensorModel sensor = config.sensor;
+            sensor.seed = mix(config.sensor.seed, views.size());
+            view.cloud = without_floor(scan(ScanWorld(placed, true), sensor).cloud);
+            views.push_back(std::move(view));
+        }
+    return views;
+}
+
+}  // namespace vpod::scanner
