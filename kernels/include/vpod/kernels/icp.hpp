@@ -1,0 +1,93 @@
+#pragma once
+// Rigid point-to-point ICP (paper IV-C): refines the centroid alignment of a partial model
+// (source) onto its cluster (target). The target's nearest-neighbour index is built once per
+// cluster and shared by every candidate aligned onto it, from any number of threads.
+//
+// Each iteration pairs every source point with its nearest target point closer than
+// max_correspondence_distance and solves the closed-form rigid fit of the pairs (Kabsch /
+// Umeyama without scale, sums in double). One ICP runs on one thread: the detector
+// parallelises over candidates, so results never depend on the thread count.
+
+#include "vpod/kernels/types.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+
+namespace vpod {
+
+/// A k-d tree over the finite points of a cloud (a cluster), for ICP's correspondences. The
+/// points are copied: the cloud need not outlive the index. Const members are thread-safe.
+class PointIndex {
+public:
+    explicit PointIndex(const Points& points);
+    ~PointIndex();
+    PointIndex(PointIndex&&) noexcept;
+    PointIndex& operator=(PointIndex&&) noexcept;
+
+    /// Finite points indexed.
+    std::size_t size() const noexcept;
+
+    /// One search result: the point's column in the indexed cloud (no_point when none was
+    /// found), its squared distance to the query and its coordinates.
+    static constexpr std::uint32_t no_point = std::numeric_limits<std::uint32_t>::max();
+    struct Nearest {
+        std::uint32_t index = no_point;
+        float squared_distance = std::numeric_limits<float>::infinity();
+        Eigen::Vector3f point = Eigen::Vector3f::Zero();
+    };
+
+    /// The nearest indexed point strictly closer than max_distance. The bound prunes the
+    /// search from its start, so a small one is much cheaper than an unbounded search.
+    Nearest nearest(const Eigen::Vector3f& query, float max_distance) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+struct IcpParams {
+    /// Pairs farther apart than this (metres) are not correspondences; must be > 0. It must
+    /// cover the centroid alignment's error, and it also bounds every search (hence the speed).
+    float max_correspondence_distance = 0.10f;
+    /// Rigid updates at most; 0 only evaluates the initial transform.
+    std::uint32_t max_iterations = 50;
+    /// Converged when one update moves by less than both epsilons (metres, degrees): 0.1 mm
+    /// and 0.01 deg are far below what verification (2 cm radius, 3 cm gap) can tell apart.
+    double translation_epsilon = 1e-4;
+    double rotation_epsilon_deg = 1e-2;
+    /// Source points used: a larger source is subsampled to at most this many by a fixed
+    /// stride k = ceil(finite / max) (every k-th finite point, the same points every call).
+    /// 1,000 points fix six degrees of freedom far beyond the scan's centimetre noise and keep
+    /// a 10k-point model within a few milliseconds.
+    std::uint32_t max_source_points = 1000;
+};
+
+struct IcpResult {
+    /// Maps source points onto the target (applied after `initial`, i.e. the full transform).
+    Eigen::Matrix4f transform = Eigen::Matrix4f::Identity();
+    /// Root mean square distance of the correspondences at `transform` (metres); NaN if none.
+    float rms = std::numeric_limits<float>::quiet_NaN();
+    /// Correspondences at `transform`, counted over the (subsampled) source points used.
+    std::uint32_t correspondences = 0;
+    std::uint32_t source_points_used = 0;
+    std::uint32_t iterations = 0;
+    /// True when an update fell below both epsilons; false when max_iterations ran out or
+    /// fewer than 3 correspondences were left (no update is possible from there).
+    bool converged = false;
+};
+
+/// Aligns `source` (finite columns; NaN columns skipped) onto the indexed target, starting
+/// from `initial` (e.g. the centroid translation). Throws std::invalid_argument for a
+/// non-positive or non-finite correspondence distance or epsilon, max_source_points < 3, or a
+/// non-finite or non-rigid `initial` (last row not 0 0 0 1).
+IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial = Eigen::Matrix4f::Identity(),
+                    const IcpParams& params = {});
+
+/// Angle (degrees, 0..180) between the world's up axis z and the image of z under `rotation`:
+/// how far an upright object is tipped. A yaw alone gives 0. The detector rejects large tilts.
+double tilt_from_upright_deg(const Eigen::Matrix3f& rotation);
+
+}  // namespace vpod

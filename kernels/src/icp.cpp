@@ -1,0 +1,172 @@
+#include "vpod/kernels/icp.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <nanoflann.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vpod {
+
+// Not detail::PointKdTree: ICP needs the single nearest point inside a bound, with its index,
+// and no second unbounded search when nothing lies inside (most queries of a poor candidate).
+struct PointIndex::Impl {
+    struct Adaptor {
+        std::vector<float> xyz;
+        std::vector<std::uint32_t> ids;
+        std::size_t kdtree_get_point_count() const { return ids.size(); }
+        float kdtree_get_pt(std::size_t position, std::size_t dim) const { return xyz[3 * position + dim]; }
+        template <class Box>
+        bool kdtree_get_bbox(Box&) const {
+            return false;
+        }
+    };
+    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3,
+                                                     std::uint32_t>;
+    // Leaves of 10 points: measured 10-15 % faster bounded 1-NN than FLANN's 15 on 10k clusters.
+    static constexpr std::size_t kLeafSize = 10;
+
+    Adaptor cloud;
+    std::unique_ptr<Tree> tree;
+};
+
+PointIndex::PointIndex(const Points& points) : impl_(std::make_unique<Impl>()) {
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+        if (!points.col(i).allFinite()) continue;
+        impl_->cloud.ids.push_back(static_cast<std::uint32_t>(i));
+        impl_->cloud.xyz.insert(impl_->cloud.xyz.end(), points.col(i).data(), points.col(i).data() + 3);
+    }
+    impl_->tree = std::make_unique<Impl::Tree>(3, impl_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(Impl::kLeafSize));
+}
+
+PointIndex::~PointIndex() = default;
+PointIndex::PointIndex(PointIndex&&) noexcept = default;
+PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
+
+std::size_t PointIndex::size() const noexcept { return impl_->cloud.ids.size(); }
+
+PointIndex::Nearest PointIndex::nearest(const Eigen::Vector3f& query, float max_distance) const {
+    Nearest found;
+    if (size() == 0) return found;
+    std::uint32_t position = 0;
+    float best = 0;
+    nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+    result.init(&position, &best);
+    // The tree adds only points strictly below the result's worst distance: the bound.
+    best = max_distance * max_distance;
+    impl_->tree->findNeighbors(result, query.data(), nanoflann::SearchParams());
+    if (result.size() == 0) return found;
+    found.index = impl_->cloud.ids[position];
+    found.squared_distance = best;
+    found.point = Eigen::Map<const Eigen::Vector3f>(impl_->cloud.xyz.data() + 3 * position);
+    return found;
+}
+
+namespace {
+
+/// Sums over the correspondences at one transform, in double (Umeyama's moments).
+struct Pairs {
+    std::uint32_t count = 0;
+    double squared_error = 0;
+    Eigen::Vector3d source_sum = Eigen::Vector3d::Zero(), target_sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();  // sum of source * target^T
+};
+
+/// Pairs each transformed source point with its nearest target point within the bound.
+Pairs correspond(const std::vector<Eigen::Vector3f>& source, const PointIndex& target, const Eigen::Matrix4d& transform,
+                 float max_distance) {
+    const Eigen::Matrix3f rotation = transform.topLeftCorner<3, 3>().cast<float>();
+    const Eigen::Vector3f translation = transform.topRightCorner<3, 1>().cast<float>();
+    Pairs pairs;
+    for (const Eigen::Vector3f& s : source) {
+        const Eigen::Vector3f moved = rotation * s + translation;
+        const PointIndex::Nearest nearest = target.nearest(moved, max_distance);
+        if (nearest.index == PointIndex::no_point) continue;
+        const Eigen::Vector3d a = moved.cast<double>(), b = nearest.point.cast<double>();
+        ++pairs.count;
+        pairs.squared_error += nearest.squared_distance;
+        pairs.source_sum += a;
+        pairs.target_sum += b;
+        pairs.cross += a * b.transpose();
+    }
+    return pairs;
+}
+
+/// The rigid motion minimising the pairs' squared distances (Kabsch: H = sum (a - ā)(b - b̄)^T
+/// = U S V^T, R = V diag(1, 1, det(V U^T)) U^T, t = b̄ - R ā).
+Eigen::Matrix4d rigid_fit(const Pairs& pairs) {
+    const double n = pairs.count;
+    const Eigen::Vector3d a = pairs.source_sum / n, b = pairs.target_sum / n;
+    const Eigen::Matrix3d h = pairs.cross - n * a * b.transpose();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+    Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();
+    motion.topLeftCorner<3, 3>() = svd.matrixV() * d * svd.matrixU().transpose();
+    motion.topRightCorner<3, 1>() = b - motion.topLeftCorner<3, 3>() * a;
+    return motion;
+}
+
+double rotation_angle_deg(const Eigen::Matrix3d& rotation) {
+    const double c = std::clamp((rotation.trace() - 1.0) / 2.0, -1.0, 1.0);
+    return std::acos(c) * 180.0 / std::numbers::pi;
+}
+
+void check(const IcpParams& params, const Eigen::Matrix4f& initial) {
+    const auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+    if (!positive(params.max_correspondence_distance))
+        throw std::invalid_argument("align_icp: max_correspondence_distance must be positive and finite");
+    if (!positive(params.translation_epsilon) || !positive(params.rotation_epsilon_deg))
+        throw std::invalid_argument("align_icp: the convergence epsilons must be positive and finite");
+    if (params.max_source_points < 3) throw std::invalid_argument("align_icp: max_source_points must be at least 3");
+    const Eigen::Matrix3f r = initial.topLeftCorner<3, 3>();
+    if (!initial.allFinite() || initial.row(3) != Eigen::RowVector4f(0, 0, 0, 1) ||
+        !(r.transpose() * r).isApprox(Eigen::Matrix3f::Identity(), 1e-3f) || r.determinant() < 0)
+        throw std::invalid_argument("align_icp: initial must be a finite rigid transform");
+}
+
+}  // namespace
+
+IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial,
+                    const IcpParams& params) {
+    check(params, initial);
+    // Every stride-th finite point: a fixed subsample, so equal inputs give equal results.
+    std::vector<Eigen::Index> finite;
+    for (Eigen::Index i = 0; i < source.cols(); ++i)
+        if (source.col(i).allFinite()) finite.push_back(i);
+    const std::size_t stride = (finite.size() + params.max_source_points - 1) / params.max_source_points;
+    std::vector<Eigen::Vector3f> used;
+    for (std::size_t j = 0; j < finite.size(); j += std::max<std::size_t>(stride, 1)) used.push_back(source.col(finite[j]));
+
+    IcpResult result;
+    result.source_points_used = static_cast<std::uint32_t>(used.size());
+    Eigen::Matrix4d transform = initial.cast<double>();
+    // Each pass evaluates the current transform, so the reported RMS is that of the result.
+    for (bool small_step = false;;) {
+        const Pairs pairs = correspond(used, target, transform, params.max_correspondence_distance);
+        result.transform = transform.cast<float>();
+        result.correspondences = pairs.count;
+        result.rms = pairs.count == 0 ? std::numeric_limits<float>::quiet_NaN()
+                                      : static_cast<float>(std::sqrt(pairs.squared_error / pairs.count));
+        result.converged = small_step;
+        if (small_step || result.iterations == params.max_iterations || pairs.count < 3) break;
+        const Eigen::Matrix4d motion = rigid_fit(pairs);
+        transform = motion * transform;
+        ++result.iterations;
+        small_step = motion.topRightCorner<3, 1>().norm() < params.translation_epsilon &&
+                     rotation_angle_deg(motion.topLeftCorner<3, 3>()) < params.rotation_epsilon_deg;
+    }
+    return result;
+}
+
+double tilt_from_upright_deg(const Eigen::Matrix3f& rotation) {
+    const double z = std::clamp(static_cast<double>(rotation(2, 2)), -1.0, 1.0);
+    return std::acos(z) * 180.0 / std::numbers::pi;
+}
+
+}  // namespace vpod

@@ -1,0 +1,123 @@
+#include "vpod/kernels/icp.hpp"
+
+#include "vpod/io/cloud_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+namespace vpod {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+Eigen::Matrix4f rigid(const Eigen::Vector3f& axis, double angle_deg, const Eigen::Vector3f& translation) {
+    Eigen::Matrix4f t = Eigen::Matrix4f::Identity();
+    t.topLeftCorner<3, 3>() = Eigen::AngleAxisf(static_cast<float>(angle_deg * kDegree), axis.normalized()).toRotationMatrix();
+    t.topRightCorner<3, 1>() = translation;
+    return t;
+}
+
+Points transformed(const Points& points, const Eigen::Matrix4f& t) {
+    return (t.topLeftCorner<3, 3>() * points).colwise() + t.topRightCorner<3, 1>();
+}
+
+Eigen::Vector3f centroid(const Points& points) { return points.rowwise().mean(); }
+
+double rotation_error_deg(const Eigen::Matrix4f& a, const Eigen::Matrix4f& b) {
+    const Eigen::Matrix3d r = (a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>()).cast<double>();
+    return std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0)) / kDegree;
+}
+
+struct MilkCarton : ::testing::Test {
+    // 13,704 points of PCL's milk carton scan (Kinect, metres, about 0.1 x 0.2 m).
+    Points target = read_cloud(VPOD_DATA_DIR "/pcl/milk.pcd").points;
+};
+
+TEST_F(MilkCarton, RecoversAKnownRigidTransformFromTheCentroidAlignment) {
+    // The source is the target moved away by a 12 degree tilted rotation and 3 cm; ICP starts
+    // from the centroid translation, as the detector does, and must find the inverse motion.
+    const Eigen::Matrix4f moved = rigid({0.2f, 0.3f, 1.0f}, 12.0, {0.03f, -0.02f, 0.01f});
+    const Points source = transformed(target, moved);
+    const PointIndex index(target);
+    ASSERT_EQ(index.size(), static_cast<std::size_t>(target.cols()));
+    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
+    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+
+    const IcpResult result = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f});
+    const Eigen::Matrix4f expected = moved.inverse();
+    EXPECT_TRUE(result.converged);
+    EXPECT_LT(rotation_error_deg(result.transform, expected), 0.05);
+    EXPECT_LT((result.transform.topRightCorner<3, 1>() - expected.topRightCorner<3, 1>()).norm(), 5e-4f);
+    EXPECT_LT(result.rms, 1e-3f);  // the same points, so nearly zero residual
+    // A stride of ceil(13704 / 1000) = 14 leaves 979 points, every one paired.
+    EXPECT_EQ(result.source_points_used, 979u);
+    EXPECT_EQ(result.correspondences, 979u);
+    EXPECT_GT(result.iterations, 1u);
+    EXPECT_LE(result.iterations, 50u);
+}
+
+TEST_F(MilkCarton, IdentityIsAFixedPoint) {
+    const PointIndex index(target);
+    const IcpResult result = align_icp(target, index);
+    EXPECT_TRUE(result.converged);
+    EXPECT_EQ(result.iterations, 1u);  // one update of (almost) nothing, then the check
+    EXPECT_TRUE(result.transform.isApprox(Eigen::Matrix4f::Identity(), 1e-5f));
+    EXPECT_LT(result.rms, 1e-5f);
+}
+
+TEST_F(MilkCarton, NoCorrespondencesLeavesTheInitialTransform) {
+    const PointIndex index(target);
+    const Eigen::Matrix4f far = rigid({0, 0, 1}, 0.0, {5.0f, 0, 0});
+    const IcpResult result = align_icp(target, index, far);
+    EXPECT_FALSE(result.converged);
+    EXPECT_EQ(result.iterations, 0u);
+    EXPECT_EQ(result.correspondences, 0u);
+    EXPECT_TRUE(std::isnan(result.rms));
+    EXPECT_EQ(result.transform, far);
+}
+
+TEST(PointIndex, NearestRespectsTheBoundAndSkipsNaN) {
+    Points points(3, 3);
+    points << 0, 1, std::numeric_limits<float>::quiet_NaN(), 0, 0, 0, 0, 0, 0;
+    const PointIndex index(points);
+    EXPECT_EQ(index.size(), 2u);
+    const PointIndex::Nearest hit = index.nearest({0.9f, 0, 0}, 0.2f);
+    EXPECT_EQ(hit.index, 1u);
+    EXPECT_NEAR(hit.squared_distance, 0.01f, 1e-6f);
+    EXPECT_EQ(hit.point, Eigen::Vector3f(1, 0, 0));
+    EXPECT_EQ(index.nearest({0.5f, 0, 0}, 0.5f).index, PointIndex::no_point);  // strictly closer
+    EXPECT_EQ(PointIndex(Points(3, 0)).nearest({0, 0, 0}, 1.0f).index, PointIndex::no_point);
+}
+
+TEST(AlignIcp, RejectsBadParameters) {
+    const Points points = Points::Random(3, 10);
+    const PointIndex index(points);
+    EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.max_correspondence_distance = 0}),
+                 std::invalid_argument);
+    EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.translation_epsilon = -1}),
+                 std::invalid_argument);
+    EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.max_source_points = 2}), std::invalid_argument);
+    Eigen::Matrix4f scaled = Eigen::Matrix4f::Identity() * 2.0f;
+    scaled(3, 3) = 1;
+    EXPECT_THROW(align_icp(points, index, scaled), std::invalid_argument);
+    Eigen::Matrix4f nan = Eigen::Matrix4f::Identity();
+    nan(0, 3) = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(align_icp(points, index, nan), std::invalid_argument);
+}
+
+TEST(TiltFromUpright, YawIsUprightAndRollIsTilt) {
+    EXPECT_NEAR(tilt_from_upright_deg(rigid({0, 0, 1}, 73.0, Eigen::Vector3f::Zero()).topLeftCorner<3, 3>()), 0.0, 1e-3);
+    EXPECT_NEAR(tilt_from_upright_deg(rigid({1, 0, 0}, 15.0, Eigen::Vector3f::Zero()).topLeftCorner<3, 3>()), 15.0, 1e-3);
+    const Eigen::Matrix3f both = (rigid({0, 1, 0}, 20.0, Eigen::Vector3f::Zero()) * rigid({0, 0, 1}, 40.0, Eigen::Vector3f::Zero())).topLeftCorner<3, 3>();
+    EXPECT_NEAR(tilt_from_upright_deg(both), 20.0, 1e-3);
+    EXPECT_NEAR(tilt_from_upright_deg(-Eigen::Matrix3f::Identity()), 180.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace vpod
