@@ -1,0 +1,50 @@
+#pragma once
+// The .vpod file: a ModelDatabase on disk, little-endian.
+//
+//   header (64 bytes): magic "VPODDB\r\n", u32 format version, u32 section count, u64 file
+//     size, u64 FNV-1a 64 of the section table, u64 FNV-1a 64 of the header's first 32 bytes
+//   section table: per section u32 id, u32 0, u64 offset, u64 size, u64 FNV-1a 64 of its bytes
+//   sections, each starting on a 64-byte boundary: meta (config, classes, names), full models,
+//     points, entries, point masks (per entry a bit per point of its full model), vfh (rows x
+//     histogram_stride(308) floats, padding zero) and vfh group sums (HistogramMatrixView::
+//     group_sums' layout). Every byte is covered by a checksum or must be zero.
+//
+// Because the VFH rows sit 64-byte aligned at their stride, a file read or memory-mapped at a
+// 64-byte aligned address can be searched in place (vfh_in_place + top_k). The parser never
+// trusts a count or an offset before checking it against the bytes it has: any truncated,
+// corrupted or wrong-version file is refused with IoError("<file>: <problem>").
+
+#include "vpod/engine/model_database.hpp"
+#include "vpod/kernels/histogram_search.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+
+namespace vpod {
+
+inline constexpr std::uint32_t kDatabaseFormatVersion = 1;
+
+/// The file's bytes. Throws std::invalid_argument for a database whose parts disagree (a row
+/// count that is not the entry count, an index past its full model's points).
+std::string encode_database(const ModelDatabase& database);
+
+/// encode_database, written with write_file_atomically. Throws IoError or as encode_database.
+void save_database(const ModelDatabase& database, const std::filesystem::path& path);
+
+/// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and
+/// every VFH bin (finite, >= 0). Throws IoError.
+ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name);
+
+/// Reads and decodes a file. Throws IoError.
+ModelDatabase load_database(const std::filesystem::path& path);
+
+/// The VFH matrix inside an image, without copying: the view points into `image`, which must
+/// outlive it and start on a 64-byte boundary. Checks the header, the table and the vfh and
+/// group-sum sections (checksums, sizes, bins) but not the other sections. Throws IoError, or
+/// std::invalid_argument when `image` is not 64-byte aligned.
+HistogramMatrixView vfh_in_place(std::span<const std::byte> image, const std::filesystem::path& name);
+
+}  // namespace vpod

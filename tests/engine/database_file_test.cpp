@@ -1,0 +1,296 @@
+#include "vpod/engine/database_file.hpp"
+
+#include "vpod/io/cloud_io.hpp"
+#include "vpod/io/error.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <new>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+/// A box's outer faces on a 1 cm grid (corner `low`).
+Points box_surface(const Eigen::Vector3f& low, const Eigen::Vector3f& size) {
+    std::vector<Eigen::Vector3f> points;
+    const Eigen::Vector3i steps = (size * 100.0f).array().round().cast<int>();
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side)
+            for (int i = 0; i <= steps[(axis + 1) % 3]; ++i)
+                for (int j = 0; j <= steps[(axis + 2) % 3]; ++j) {
+                    Eigen::Vector3f p(0, 0, 0);
+                    p[axis] = side ? size[axis] : 0.0f;
+                    p[(axis + 1) % 3] = 0.01f * static_cast<float>(i);
+                    p[(axis + 2) % 3] = 0.01f * static_cast<float>(j);
+                    points.push_back(low + p);
+                }
+    Points out(3, static_cast<Eigen::Index>(points.size()));
+    for (std::size_t i = 0; i < points.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points[i];
+    return out;
+}
+
+const ModelDatabase& small_database() {
+    static const ModelDatabase db = [] {
+        const std::vector<ModelView> views{
+            {"table", "table_a", box_surface({0, -0.6f, 0}, {0.6f, 1.2f, 0.75f}), {-3, 0, 1.5f}},
+            {"chair", "chair_a", box_surface({0, -0.2f, 0}, {0.45f, 0.45f, 0.9f}), {-2, 0.4f, 1.5f}}};
+        return build_model_database(views);
+    }();
+    return db;
+}
+
+std::span<const std::byte> bytes_of(const std::string& text) { return std::as_bytes(std::span(text.data(), text.size())); }
+
+std::uint64_t u64_at(const std::string& file, std::size_t offset) {
+    std::uint64_t value;
+    std::memcpy(&value, file.data() + offset, sizeof value);
+    return value;
+}
+
+/// The IoError message decode_database gives for `file`, or "" when it accepts it.
+std::string refusal(const std::string& file) {
+    try {
+        decode_database(bytes_of(file), "db.vpod");
+    } catch (const IoError& error) {
+        EXPECT_EQ(error.file(), "db.vpod");
+        return error.problem();
+    }
+    return "";
+}
+
+TEST(DatabaseFile, RoundTripsBitForBit) {
+    const ModelDatabase& db = small_database();
+    const std::string file = encode_database(db);
+    EXPECT_EQ(file.size() % 64, 0u);
+    const ModelDatabase back = decode_database(bytes_of(file), "db.vpod");
+    EXPECT_EQ(encode_database(back), file);
+
+    EXPECT_EQ(back.classes, db.classes);
+    ASSERT_EQ(back.full_models.size(), db.full_models.size());
+    for (std::size_t f = 0; f < db.full_models.size(); ++f) {
+        EXPECT_EQ(back.full_models[f].name, db.full_models[f].name);
+        EXPECT_EQ(back.full_models[f].class_id, db.full_models[f].class_id);
+        EXPECT_EQ(back.full_models[f].viewpoint, db.full_models[f].viewpoint);
+        EXPECT_EQ(back.full_models[f].points, db.full_models[f].points);
+    }
+    ASSERT_EQ(back.entries.size(), db.entries.size());
+    for (std::size_t i = 0; i < db.entries.size(); ++i) {
+        const ModelEntry &a = back.entries[i], &b = db.entries[i];
+        EXPECT_EQ(a.kind, b.kind);
+        EXPECT_EQ(a.cut_m, b.cut_m);
+        EXPECT_EQ(a.remaining_extent_m, b.remaining_extent_m);
+        EXPECT_EQ(a.points, b.points);
+        EXPECT_EQ(a.centroid, b.centroid);
+        EXPECT_EQ(a.full_model, b.full_model);
+    }
+    EXPECT_EQ(std::memcmp(back.vfh.data(), db.vfh.data(), db.vfh.rows() * db.vfh.stride() * sizeof(float)), 0);
+    EXPECT_EQ(back.config.partial.step_m, db.config.partial.step_m);
+    EXPECT_EQ(back.config.voxel_grid->leaf_size, db.config.voxel_grid->leaf_size);
+
+    const std::filesystem::path path = std::filesystem::temp_directory_path() / "vpod_database_file_test.vpod";
+    save_database(db, path);
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream saved;
+    saved << in.rdbuf();
+    EXPECT_EQ(saved.str(), file);
+    EXPECT_EQ(encode_database(load_database(path)), file);
+    std::filesystem::remove(path);
+    EXPECT_THROW(load_database(path), IoError);
+}
+
+TEST(DatabaseFile, RefusesTruncatedFiles) {
+    const std::string file = encode_database(small_database());
+    for (std::size_t size : {std::size_t{0}, std::size_t{7}, std::size_t{63}, std::size_t{64}, std::size_t{100},
+                             std::size_t{287}, file.size() / 2, file.size() - 64, file.size() - 1}) {
+        const std::string problem = refusal(file.substr(0, size));
+        EXPECT_NE(problem.find("truncated"), std::string::npos) << size << ": " << problem;
+    }
+    EXPECT_NE(refusal(file + std::string(64, '\0')).find("trailing data"), std::string::npos);
+}
+
+TEST(DatabaseFile, RefusesACorruptedByteInEverySection) {
+    const std::string file = encode_database(small_database());
+    const char* names[] = {"meta", "full models", "points", "entries", "point masks", "vfh", "vfh group sums"};
+    for (std::size_t s = 0; s < 7; ++s) {
+        const std::size_t entry = 64 + 32 * s;
+        const std::uint64_t offset = u64_at(file, entry + 8), size = u64_at(file, entry + 16);
+        ASSERT_GT(size, 0u) << names[s];
+        EXPECT_EQ(offset % 64, 0u);
+        for (std::uint64_t at : {offset, offset + size / 2, offset + size - 1}) {
+            std::string corrupted = file;
+            corrupted[at] = static_cast<char>(corrupted[at] ^ 0x10);
+            const std::string problem = refusal(corrupted);
+            EXPECT_NE(problem.find(std::string("section '") + names[s] + "' is corrupted"), std::string::npos)
+                << names[s] << " @" << at << ": " << problem;
+        }
+    }
+    std::string header = file;
+    header[20] ^= 1;  // the file size
+    EXPECT_NE(refusal(header).find("corrupted header"), std::string::npos);
+    std::string table = file;
+    table[64 + 32 * 3 + 16] ^= 1;  // a section size
+    EXPECT_NE(refusal(table).find("corrupted section table"), std::string::npos);
+    std::string padding = file;
+    padding[64 + 7 * 32 + 4] = 1;  // between the table and the first section
+    EXPECT_NE(refusal(padding).find("padding"), std::string::npos);
+}
+
+TEST(DatabaseFile, RefusesOtherVersionsAndOtherFiles) {
+    std::string file = encode_database(small_database());
+    file[8] = 2;
+    EXPECT_NE(refusal(file).find("format version 2, this build reads version 1"), std::string::npos) << refusal(file);
+    EXPECT_NE(refusal(std::string(200, 'x')).find("not a vpod database"), std::string::npos);
+    EXPECT_NE(refusal("# .PCD v0.7 - Point Cloud Data file format\n" + std::string(100, ' ')).find("bad magic"),
+              std::string::npos);
+}
+
+// Whatever a damaged file holds, decoding ends in IoError, never a crash or a huge allocation.
+TEST(DatabaseFile, RandomDamageIsAlwaysRefused) {
+    const std::string file = encode_database(small_database());
+    std::mt19937_64 random(20240605);
+    for (int trial = 0; trial < 300; ++trial) {
+        std::string damaged = file;
+        const int flips = 1 + static_cast<int>(random() % 4);
+        for (int f = 0; f < flips; ++f) damaged[random() % damaged.size()] = static_cast<char>(random());
+        if (damaged == file) continue;
+        if (trial % 3 == 0) damaged.resize(random() % damaged.size());
+        EXPECT_NE(refusal(damaged), "") << "trial " << trial;
+    }
+}
+
+struct AlignedFree {
+    void operator()(std::byte* p) const { ::operator delete[](p, std::align_val_t{64}); }
+};
+
+TEST(DatabaseFile, VfhMatrixIsSearchableInPlace) {
+    const ModelDatabase& db = small_database();
+    const std::string file = encode_database(db);
+    std::unique_ptr<std::byte[], AlignedFree> image(new (std::align_val_t{64}) std::byte[file.size() + 64]);
+    std::memcpy(image.get(), file.data(), file.size());
+    const HistogramMatrixView view = vfh_in_place({image.get(), file.size()}, "db.vpod");
+    EXPECT_EQ(view.rows, db.entries.size());
+    EXPECT_EQ(view.stride, 320u);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(view.data) % 64, 0u);
+    EXPECT_GE(reinterpret_cast<const std::byte*>(view.data), image.get());
+    EXPECT_LT(reinterpret_cast<const std::byte*>(view.data), image.get() + file.size());
+    for (std::size_t q = 0; q < db.entries.size(); q += 3) {
+        const std::vector<Match> in_place = top_k(view, db.vfh.row(q), 4);
+        EXPECT_EQ(in_place, top_k(db.vfh.view(), db.vfh.row(q), 4));
+        ASSERT_FALSE(in_place.empty());
+        EXPECT_EQ(in_place[0].index, q);
+        EXPECT_EQ(in_place[0].distance, 0.0f);
+    }
+    std::memmove(image.get() + 8, image.get(), file.size());
+    EXPECT_THROW(vfh_in_place({image.get() + 8, file.size()}, "db.vpod"), std::invalid_argument);
+}
+
+// ---- the command line ----
+
+std::string slurp(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+class DbCommand : public ::testing::Test {
+protected:
+    void SetUp() override {
+        dir_ = std::filesystem::temp_directory_path() /
+               ("vpod_db_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        std::filesystem::remove_all(dir_);
+        std::filesystem::create_directories(dir_);
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+
+    int run(const std::string& arguments, std::string* out = nullptr, std::string* err = nullptr) const {
+        const std::string command = std::string(VPOD_EXE) + " " + arguments + " > " + (dir_ / "out.txt").string() +
+                                    " 2> " + (dir_ / "err.txt").string();
+        const int raw = std::system(command.c_str());
+        if (out) *out = slurp(dir_ / "out.txt");
+        if (err) *err = slurp(dir_ / "err.txt");
+        return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    }
+
+    /// A models folder as `vpod acquire` writes it: PCDs with VIEWPOINT, listed in manifest.json.
+    void write_object(const std::string& name, const std::string& object_class, const Eigen::Vector3f& size,
+                      int views) const {
+        const std::filesystem::path folder = dir_ / "models" / name;
+        std::filesystem::create_directories(folder);
+        nlohmann::json scans = nlohmann::json::array();
+        for (int v = 0; v < views; ++v) {
+            PointCloud cloud;
+            // Centred on y = 0 and off the 1 cm voxel boundaries (odd widths in cm): one point
+            // per voxel, so the extents stay exact.
+            cloud.points = box_surface({0.005f, -size.y() / 2, 0.005f}, size);
+            cloud.width = static_cast<std::uint32_t>(cloud.points.cols());
+            cloud.viewpoint.origin = Eigen::Vector3d(-2.0 - v, 0.3 * v, 1.5);
+            const std::string file = name + "_" + std::to_string(v) + ".pcd";
+            write_cloud(folder / file, cloud, CloudFormat::PcdBinary);
+            scans.push_back({{"file", file}, {"class", object_class}, {"object", name}});
+        }
+        std::ofstream(folder / "manifest.json") << nlohmann::json{{"object", name}, {"class", object_class}, {"scans", scans}};
+    }
+
+    std::filesystem::path dir_;
+};
+
+TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
+    write_object("box_chair", "chair", {0.45f, 0.45f, 0.9f}, 2);
+    write_object("box_table", "table", {0.61f, 1.19f, 0.75f}, 1);
+    std::string out, err;
+    const std::string db = (dir_ / "db.vpod").string();
+    ASSERT_EQ(run("db build --models " + (dir_ / "models").string() + " --out " + db, &out, &err), 0) << err;
+    EXPECT_NE(out.find("3 full"), std::string::npos) << out;
+
+    ASSERT_EQ(run("db info --json " + db, &out, &err), 0) << err;
+    const nlohmann::json info = nlohmann::json::parse(out);
+    EXPECT_EQ(info["full_models"], 3);
+    EXPECT_EQ(info["bytes"], std::filesystem::file_size(db));
+    EXPECT_EQ(info["format_version"], 1);
+    ASSERT_EQ(info["classes"].size(), 2u);
+    EXPECT_EQ(info["classes"][0]["class"], "chair");
+    EXPECT_EQ(info["classes"][0]["full"], 2);
+    EXPECT_EQ(info["classes"][0]["bottom"], 12);  // 0.9 m tall: 6 bottom cuts per view
+    EXPECT_EQ(info["classes"][1]["class"], "table");
+    EXPECT_EQ(info["classes"][1]["full"], 1);
+    EXPECT_EQ(info["classes"][1]["bottom"], 5);  // 0.75 m: 0.65 ... 0.25
+    EXPECT_EQ(info["classes"][1]["left"], 9);    // 1.19 m across: 1.09 ... 0.29
+    EXPECT_EQ(info["classes"][1]["right"], 9);
+    int partial = 0;
+    for (const auto& c : info["classes"]) partial += c["bottom"].get<int>() + c["left"].get<int>() + c["right"].get<int>();
+    EXPECT_EQ(info["partial_models"], partial);
+    EXPECT_EQ(info["entries"], partial + 3);
+    EXPECT_DOUBLE_EQ(info["parameters"]["step_m"].get<double>(), 0.1f);
+
+    ASSERT_EQ(run("db info " + db, &out, &err), 0) << err;
+    EXPECT_NE(out.find("chair"), std::string::npos) << out;
+    EXPECT_NE(out.find("table"), std::string::npos) << out;
+}
+
+TEST_F(DbCommand, BadInputExitsWithStatusTwoAndSaysWhy) {
+    std::string out, err;
+    std::ofstream(dir_ / "junk.vpod") << "not a database at all, but long enough to hold a header. 0123456789";
+    EXPECT_EQ(run("db info " + (dir_ / "junk.vpod").string(), &out, &err), 2);
+    EXPECT_NE(err.find("not a vpod database"), std::string::npos) << err;
+    std::filesystem::create_directories(dir_ / "empty");
+    EXPECT_EQ(run("db build --models " + (dir_ / "empty").string() + " --out " + (dir_ / "x.vpod").string(), &out, &err), 2);
+    EXPECT_NE(err.find("manifest.json"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "x.vpod"));
+    EXPECT_EQ(run("db build --out " + (dir_ / "x.vpod").string(), &out, &err), 1);  // neither --models nor --default
+}
+
+}  // namespace
+}  // namespace vpod
