@@ -1,2 +1,2 @@
 vpod_add_module(engine)
-target_link_libraries(vpod_engine PUBLIC vpod::kernels)
+target_link_libraries(vpod_engine PUBLIC vpod::kernels PRIVATE TBB::tbb)

@@ -10,6 +10,7 @@ add_executable(vpod
   vpod/synth_command.cpp
   vpod/acquire_command.cpp
   vpod/db_command.cpp
+  vpod/detect_command.cpp
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine vpod::scanner CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,19 +1,28 @@
 #!/usr/bin/env bash
-# The main job on built-in defaults: installs what vpod needs, builds it, and runs the deepest
-# pipeline that exists today on shipped real scans (read, report, convert, read back; VFH of an object).
+# The main job on built-in defaults: installs what vpod needs, builds it, builds the default model
+# database (the reference chair and table; cached in build/demo), scans an office scene of
+# data/office30 with the synthetic laser, detects the furniture in it, and prints the detections
+# against the scene's ground truth. Writes build/demo/detections.json and the coloured cloud
+# build/demo/detections.ply (scan grey, clusters pastel, verified chairs orange, tables blue).
+# Usage: tools/demo.sh [SCENE.json]   (default: data/office30/office_05.json)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+scene=${1:-"$root/data/office30/office_05.json"}
 bash "$root/tools/install-deps.sh"
 bash "$root/tools/build.sh" "$root/build" -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF
 vpod="$root/build/tools/vpod"
-scan="$root/data/pcl/cturtle.pcd"
 out="$root/build/demo"
 mkdir -p "$out"
 
-"$vpod" info "$scan"
-"$vpod" convert "$scan" "$out/cturtle.ply"
-"$vpod" info "$out/cturtle.ply"
-# The descriptor stage on a real object scan (a milk carton): PCA normals, then the 308-bin VFH.
-"$vpod" vfh "$root/data/pcl/milk.pcd" --normal-k 10 --out "$out/milk_vfh.csv"
-awk -F, '{ for (i = 1; i <= NF; ++i) { if ($i != 0) ++nonzero; if (i > 180) viewpoint += $i }
-          printf "VFH: %d bins, %d non-zero, viewpoint block sums to %.3f\n", NF, nonzero, viewpoint }' "$out/milk_vfh.csv"
+# The database takes 224 scans to acquire: reuse it while this build can still read it.
+db="$out/default.vpod"
+if "$vpod" db info "$db" > /dev/null 2>&1; then
+  echo "model database: $db (cached)"
+else
+  "$vpod" db build --default --out "$db"
+fi
+
+name=$(basename "$scene" .json)
+"$vpod" scan "$scene" --out "$out/$name.pcd"
+"$vpod" detect "$out/$name.pcd" --db "$db" --out "$out/detections.json" --cloud-out "$out/detections.ply" \
+  --truth "$out/$name.gt.json"

@@ -20,6 +20,7 @@ void add_scan_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
 void add_acquire_command(CLI::App& app);
 void add_db_command(CLI::App& app);
+void add_detect_command(CLI::App& app);
 
 /// `scan.pcd` -> `scan.gt.json`: where a scan's ground truth goes.
 std::filesystem::path ground_truth_path(const std::filesystem::path& cloud);

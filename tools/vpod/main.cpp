@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     vpod::cli::add_synth_command(app);
     vpod::cli::add_acquire_command(app);
     vpod::cli::add_db_command(app);
+    vpod::cli::add_detect_command(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& error) {

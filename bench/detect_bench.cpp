@@ -1,0 +1,92 @@
+// The whole detector (issue 5's target: <= 150 ms per scan on 2 cores): `Detector::detect` of
+// one office scan (data/office30/office_05.json, scanned by the synthetic laser) against the
+// default database (the reference chair and table, 7 x 16 views each, as `vpod db build
+// --default` makes it), on 1 and 2 threads. Counters give the milliseconds per stage (the
+// last iteration's; icp/occlusion/scoring are summed over candidates and threads), the
+// clusters kept and the candidates verified. Setup (acquiring and building the database,
+// about 224 scans, and the office scan) runs once, outside the timed loop.
+
+#include "vpod/engine/detector.hpp"
+#include "vpod/scanner/acquire.hpp"
+#include "vpod/scanner/scene.hpp"
+
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+const std::filesystem::path kData = VPOD_DATA_DIR;
+
+/// `vpod db build --default`'s views: data/reference's chair and table, scanner seed 1.
+vpod::ModelDatabase default_database() {
+    std::vector<vpod::ModelView> views;
+    for (const char* name : {"chair", "table"}) {
+        const std::filesystem::path file = kData / "reference" / (std::string(name) + ".json");
+        std::ifstream in(file);
+        const vpod::scanner::SceneObject object = vpod::scanner::parse_object_spec(nlohmann::json::parse(in), file);
+        for (vpod::scanner::AcquiredView& view :
+             vpod::scanner::acquire(vpod::scanner::object_mesh(object, file, ""), vpod::scanner::AcquireConfig{})) {
+            std::string label = name;
+            label += '_';
+            label += std::to_string(views.size());
+            views.push_back({std::string(vpod::scanner::class_name(object.object_class)), std::move(label),
+                             std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>()});
+        }
+    }
+    return vpod::build_model_database(views);
+}
+
+struct Setup {
+    vpod::Detector detector{default_database()};
+    vpod::Points scan;
+    Eigen::Isometry3f sensor_pose = Eigen::Isometry3f::Identity();
+};
+
+const Setup& setup() {
+    static const Setup data = [] {
+        Setup s;
+        const vpod::scanner::LoadedScene office = vpod::scanner::load_scene(kData / "office30" / "office_05.json");
+        s.scan = vpod::scanner::scan(vpod::scanner::ScanWorld(office.world, office.scene.floor), office.scene.sensor)
+                     .cloud.points;
+        const vpod::Viewpoint viewpoint = vpod::scanner::sensor_viewpoint(office.scene.sensor);
+        s.sensor_pose = Eigen::Translation3f(viewpoint.origin.cast<float>()) * viewpoint.orientation.cast<float>();
+        return s;
+    }();
+    return data;
+}
+
+void BM_DetectOfficeScan(benchmark::State& state) {
+    const Setup& s = setup();
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(0)));
+    vpod::DetectionResult result;
+    for (auto _ : state) {
+        result = s.detector.detect(s.scan, s.sensor_pose);
+        benchmark::DoNotOptimize(result.detections.data());
+    }
+    const vpod::DetectionTimings& t = result.timing;
+    std::size_t candidates = 0, classified = 0;
+    for (const vpod::Detection& detection : result.detections) {
+        candidates += detection.candidates.size();
+        classified += detection.object_class.has_value();
+    }
+    state.counters["scan_points"] = static_cast<double>(s.scan.cols());
+    state.counters["clusters_kept"] = static_cast<double>(result.detections.size());
+    state.counters["classified"] = static_cast<double>(classified);
+    state.counters["candidates"] = static_cast<double>(candidates);
+    state.counters["segmentation_ms"] = t.segmentation_ms;
+    state.counters["features_ms"] = t.features_ms;
+    state.counters["world_ms"] = t.world_ms;
+    state.counters["verification_ms"] = t.verification_ms;
+    state.counters["icp_sum_ms"] = t.icp_ms;
+    state.counters["occlusion_sum_ms"] = t.occlusion_ms;
+    state.counters["scoring_sum_ms"] = t.scoring_ms;
+}
+BENCHMARK(BM_DetectOfficeScan)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

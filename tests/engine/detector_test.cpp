@@ -1,0 +1,281 @@
+#include "vpod/engine/detector.hpp"
+
+#include "vpod/scanner/acquire.hpp"
+#include "vpod/scanner/furniture.hpp"
+#include "vpod/scanner/mesh_ops.hpp"
+#include "vpod/scanner/scanner.hpp"
+#include "vpod/scanner/scene.hpp"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+scanner::SceneObject reference_chair() {
+    // data/reference/chair.json: the chair the default database is built from.
+    scanner::SceneObject chair;
+    chair.source = scanner::BuiltinSource{"four_leg_chair", {}};
+    chair.object_class = scanner::ObjectClass::chair;
+    return chair;
+}
+
+/// A chairs-only database (a one-class database, itself a case of the issue) from 2 of the
+/// paper's distances x 16 rotations of the reference chair, with each model's object pose.
+struct ChairModels {
+    ModelDatabase database;
+    std::map<std::string, Eigen::Isometry3f> object_pose;  ///< full model name -> object frame to model frame
+};
+
+const ChairModels& chair_models() {
+    static const ChairModels models = [] {
+        ChairModels built;
+        scanner::AcquireConfig config;
+        config.distances_m = {1.66, 2.59};
+        const TriangleMesh mesh = scanner::object_mesh(reference_chair(), "reference_chair", "");
+        std::vector<ModelView> views;
+        for (const scanner::AcquiredView& view : scanner::acquire(mesh, config)) {
+            const std::string name = "chair_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index);
+            views.push_back({"chair", name, view.cloud.points, view.cloud.viewpoint.origin.cast<float>()});
+            built.object_pose[name] = scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg);
+        }
+        built.database = build_model_database(views);
+        return built;
+    }();
+    return models;
+}
+
+const Detector& chair_detector() {
+    static const Detector detector(chair_models().database);
+    return detector;
+}
+
+struct SceneScan {
+    scanner::Scan scan;
+    Eigen::Isometry3f sensor_pose = Eigen::Isometry3f::Identity();
+};
+
+SceneScan scan_scene(std::vector<scanner::SceneObject> objects) {
+    scanner::Scene scene;
+    scene.objects = std::move(objects);
+    const std::vector<scanner::LabeledMesh> world = scanner::build_world(scene, "detector_test.json");
+    SceneScan result{scanner::scan(scanner::ScanWorld(world, scene.floor), scene.sensor), {}};
+    const Viewpoint viewpoint = scanner::sensor_viewpoint(scene.sensor);
+    result.sensor_pose = Eigen::Translation3f(viewpoint.origin.cast<float>()) * viewpoint.orientation.cast<float>();
+    return result;
+}
+
+/// The detection whose points are mostly of scene object `label`, or nullptr.
+const Detection* detection_of(const DetectionResult& result, const scanner::Scan& scan, std::uint32_t label) {
+    for (const Detection& detection : result.detections) {
+        std::size_t hits = 0;
+        for (std::uint32_t i : detection.points) hits += scan.cloud.label[i] == label;
+        if (2 * hits > detection.points.size()) return &detection;
+    }
+    return nullptr;
+}
+
+const SceneScan& lone_chair_scan() {
+    static const SceneScan scan = [] {
+        scanner::SceneObject chair = reference_chair();
+        chair.position = {2.2f, 0.6f, 0.0f};
+        chair.yaw_deg = 200;  // neither a model rotation (22.5 deg steps) nor facing the sensor
+        return scan_scene({chair});
+    }();
+    return scan;
+}
+
+TEST(Detector, FindsALoneChairWithItsPose) {
+    const SceneScan& scene = lone_chair_scan();
+    const DetectionResult result = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
+    ASSERT_EQ(result.detections.size(), 1u);
+    const Detection* chair = detection_of(result, scene.scan, 1);
+    ASSERT_NE(chair, nullptr);
+    ASSERT_TRUE(chair->object_class.has_value());
+    EXPECT_EQ(*chair->object_class, "chair");
+    const Candidate* best = chair->best_candidate();
+    ASSERT_NE(best, nullptr);
+    EXPECT_EQ(best->verdict, CandidateVerdict::verified);
+    EXPECT_GE(best->score, chair_detector().config().min_score);
+    EXPECT_GE(best->two_way_score, chair_detector().config().min_two_way_score);
+    EXPECT_GE(best->unoccluded_points, 500u);
+    EXPECT_LT(best->tilt_deg, 5.0);
+
+    // Object frame -> model frame -> world, against the truth.
+    const std::string& name = chair_detector().database().full_models[best->full_model].name;
+    const Eigen::Matrix4f object_to_world = best->pose * chair_models().object_pose.at(name).matrix();
+    const Eigen::Isometry3f truth = scanner::object_pose({2.2f, 0.6f, 0.0f}, 200);
+    EXPECT_LT((object_to_world.topRightCorner<2, 1>() - truth.translation().head<2>()).norm(), 0.05f);
+    EXPECT_NEAR(object_to_world(2, 3), 0.0f, 0.03f);
+    const Eigen::Vector3f front = object_to_world.topLeftCorner<3, 3>().col(0);
+    const double yaw_error = std::acos(std::clamp<double>(front.dot(truth.linear().col(0)), -1, 1)) * kDegPerRad;
+    EXPECT_LT(yaw_error, 8.0);
+
+    // Every point of the chair the segmentation kept is in the detection's input indices.
+    std::size_t chair_points = 0;
+    for (std::uint32_t i : chair->points) chair_points += scene.scan.cloud.label[i] == 1;
+    EXPECT_GT(chair_points, scene.scan.points_per_label.at(1) * 9 / 10);
+    EXPECT_GT(result.timing.total_ms, 0.0);
+}
+
+TEST(Detector, ClustersAreSegmentScansAndPointsIndexTheInput) {
+    const SceneScan& scene = lone_chair_scan();
+    const DetectionResult result = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
+    const SegmentedScan segmented = segment_scan(scene.scan.cloud.points, chair_detector().config().segmentation);
+    EXPECT_EQ(result.clusters_found, segmented.clusters.size());
+    EXPECT_EQ(result.segmented_points, static_cast<std::size_t>(segmented.points.cols()));
+    std::size_t kept = 0;
+    for (std::size_t c = 0; c < segmented.clusters.size(); ++c) {
+        if (segmented.clusters[c].verdict != PrefilterVerdict::Kept) continue;
+        ASSERT_LT(kept, result.detections.size());
+        EXPECT_EQ(result.detections[kept].cluster, c + 1);
+        EXPECT_TRUE(result.detections[kept].centroid.isApprox(segmented.clusters[c].centroid));
+        for (std::uint32_t i : result.detections[kept].points) ASSERT_LT(i, scene.scan.cloud.size());
+        ++kept;
+    }
+    EXPECT_EQ(kept, result.detections.size());
+}
+
+TEST(Detector, ABoardTheSizeOfAChairBackIsNotAChair) {
+    scanner::SceneObject board;
+    board.source = scanner::BuiltinSource{"board", {{"width", 0.44}, {"height", 0.45}}};
+    board.position = {2.0f, -0.3f, 0.0f};
+    board.yaw_deg = 180;  // its face towards the sensor
+    const SceneScan scene = scan_scene({board});
+    const DetectionResult result = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
+    const Detection* detection = detection_of(result, scene.scan, 1);
+    ASSERT_NE(detection, nullptr);
+    EXPECT_FALSE(detection->object_class.has_value());
+    // The chair models were tried (VFH alone would have called it a chair) and refused.
+    EXPECT_FALSE(detection->candidates.empty());
+    for (const Candidate& candidate : detection->candidates)
+        EXPECT_NE(candidate.verdict, CandidateVerdict::verified)
+            << "entry " << candidate.entry << ": score " << candidate.score << ", two-way " << candidate.two_way_score
+            << ", floor offset " << candidate.floor_offset;
+}
+
+TEST(Detector, CameraFrameCloudsGiveTheWorldFramesAnswer) {
+    const SceneScan& scene = lone_chair_scan();
+    // A camera 1.5 m up, looking along the world's x and pitched 20 deg down.
+    const Eigen::Isometry3f sensor = Eigen::Translation3f(0, 0, 1.5f) *
+                                     Eigen::AngleAxisf(20 / static_cast<float>(kDegPerRad), Eigen::Vector3f::UnitY());
+    const Eigen::Matrix3f camera_to_world = sensor.linear() * camera_to_sensor_rotation();
+    const Points camera_points =
+        camera_to_world.transpose() * (scene.scan.cloud.points.colwise() - sensor.translation());
+    const DetectionResult result = chair_detector().detect(camera_points, sensor, CloudFrame::camera);
+    ASSERT_EQ(result.detections.size(), 1u);
+    ASSERT_TRUE(result.detections[0].object_class.has_value());
+    EXPECT_EQ(*result.detections[0].object_class, "chair");
+}
+
+void expect_same(const DetectionResult& a, const DetectionResult& b) {
+    ASSERT_EQ(a.detections.size(), b.detections.size());
+    EXPECT_EQ(a.clusters_found, b.clusters_found);
+    for (std::size_t d = 0; d < a.detections.size(); ++d) {
+        const Detection& x = a.detections[d];
+        const Detection& y = b.detections[d];
+        EXPECT_EQ(x.cluster, y.cluster);
+        EXPECT_EQ(x.points, y.points);
+        EXPECT_EQ(x.object_class, y.object_class);
+        EXPECT_EQ(x.best, y.best);
+        ASSERT_EQ(x.candidates.size(), y.candidates.size());
+        for (std::size_t c = 0; c < x.candidates.size(); ++c) {
+            EXPECT_EQ(x.candidates[c].entry, y.candidates[c].entry);
+            EXPECT_EQ(x.candidates[c].vfh_distance, y.candidates[c].vfh_distance);
+            EXPECT_EQ(x.candidates[c].pose, y.candidates[c].pose);
+            EXPECT_EQ(x.candidates[c].score, y.candidates[c].score);
+            EXPECT_EQ(x.candidates[c].two_way_score, y.candidates[c].two_way_score);
+            EXPECT_EQ(x.candidates[c].unoccluded_points, y.candidates[c].unoccluded_points);
+            EXPECT_EQ(x.candidates[c].verdict, y.candidates[c].verdict);
+        }
+    }
+}
+
+TEST(Detector, OneAndTwoThreadsGiveTheSameResult) {
+    // A chair, a board and a box: several clusters, candidates verified side by side.
+    scanner::SceneObject chair = reference_chair();
+    chair.position = {2.4f, 0.8f, 0.0f};
+    chair.yaw_deg = 150;
+    scanner::SceneObject board;
+    board.source = scanner::BuiltinSource{"board", {}};
+    board.position = {1.8f, -0.6f, 0.0f};
+    board.yaw_deg = 170;
+    scanner::SceneObject box;
+    box.source = scanner::BuiltinSource{"box", {}};
+    box.position = {3.2f, -1.0f, 0.0f};
+    const SceneScan scene = scan_scene({chair, board, box});
+    DetectionResult one, two;
+    tbb::task_arena(1).execute([&] { one = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose); });
+    tbb::task_arena(2).execute([&] { two = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose); });
+    EXPECT_GE(one.detections.size(), 3u);
+    expect_same(one, two);
+}
+
+TEST(DetectorBadInput, EmptyAndAllNanScansGiveNoDetections) {
+    const Eigen::Isometry3f pose(Eigen::Translation3f(0, 0, 1.5f));
+    const DetectionResult empty = chair_detector().detect(Points(3, 0), pose);
+    EXPECT_TRUE(empty.detections.empty());
+    EXPECT_EQ(empty.clusters_found, 0u);
+    const Points nan = Points::Constant(3, 1000, std::numeric_limits<float>::quiet_NaN());
+    const DetectionResult all_nan = chair_detector().detect(nan, pose);
+    EXPECT_TRUE(all_nan.detections.empty());
+    EXPECT_EQ(all_nan.segmented_points, 0u);
+}
+
+TEST(DetectorBadInput, AFloorAloneHasNoClusters) {
+    const SceneScan scene = scan_scene({});
+    const DetectionResult result = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
+    EXPECT_EQ(result.clusters_found, 0u);
+    EXPECT_TRUE(result.detections.empty());
+}
+
+TEST(DetectorBadInput, NonFiniteOrNonRigidPosesAreRefused) {
+    const Points points = lone_chair_scan().scan.cloud.points;
+    Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();
+    pose.translation() = Eigen::Vector3f(0, std::numeric_limits<float>::quiet_NaN(), 1.5f);
+    EXPECT_THROW(chair_detector().detect(points, pose), std::invalid_argument);
+    pose = Eigen::Isometry3f::Identity();
+    pose.linear() *= 2.0f;
+    EXPECT_THROW(chair_detector().detect(points, pose), std::invalid_argument);
+    pose.linear() = Eigen::Vector3f(1, 1, -1).asDiagonal();  // a mirror
+    EXPECT_THROW(chair_detector().detect(points, pose), std::invalid_argument);
+}
+
+TEST(DetectorBadInput, ASensorPoseInsideTheObjectGivesADefinedResult) {
+    const SceneScan& scene = lone_chair_scan();
+    const Eigen::Isometry3f inside(Eigen::Translation3f(2.2f, 0.6f, 0.3f));
+    const DetectionResult result = chair_detector().detect(scene.scan.cloud.points, inside);
+    ASSERT_EQ(result.detections.size(), 1u);
+    for (const Candidate& candidate : result.detections[0].candidates) {
+        EXPECT_TRUE(std::isfinite(candidate.score));
+        EXPECT_GE(candidate.score, 0.0);
+        EXPECT_LE(candidate.score, 1.0);
+    }
+}
+
+TEST(DetectorBadInput, BadConfigsAndDatabasesAreRefused) {
+    EXPECT_THROW(Detector(ModelDatabase{}), std::invalid_argument);
+    DetectorConfig config;
+    config.top_k = 0;
+    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+    config = {};
+    config.score_radius = 0;
+    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+    config = {};
+    config.min_score = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vpod

@@ -1,0 +1,321 @@
+// vpod detect SCAN --db db.vpod --out detections.json [--cloud-out labeled.ply]
+// [--sensor-pose X Y Z [QW QX QY QZ]] [--frame world|camera] [--truth SCAN.gt.json]:
+// the VPOD detector on one scan, with an optional table of the detections against a scan's
+// ground truth (`vpod scan` writes both).
+
+#include "commands.hpp"
+
+#include "vpod/engine/database_file.hpp"
+#include "vpod/engine/detector.hpp"
+#include "vpod/io/atomic_file.hpp"
+#include "vpod/io/cloud_io.hpp"
+#include "vpod/io/error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vpod::cli {
+namespace {
+
+using nlohmann::json;
+
+struct DetectOptions {
+    std::string scan;
+    std::string db;
+    std::string out;
+    std::string cloud_out;
+    std::string truth;
+    std::vector<double> sensor_pose;
+    CloudFrame frame = CloudFrame::world;
+    DetectorConfig config;
+    bool one_way = false;
+};
+
+json matrix_json(const Eigen::Matrix4f& m) {
+    json values = json::array();
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) values.push_back(m(r, c));
+    return values;
+}
+
+Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& scan) {
+    Eigen::Vector3d origin = scan.viewpoint.origin;
+    Eigen::Quaterniond orientation = scan.viewpoint.orientation;
+    const std::vector<double>& v = options.sensor_pose;
+    if (!v.empty()) {
+        if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
+        origin = {v[0], v[1], v[2]};
+        if (v.size() == 7) orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+    }
+    if (!(orientation.norm() > 0)) throw CLI::ValidationError("--sensor-pose", "the orientation quaternion is zero");
+    return Eigen::Translation3f(origin.cast<float>()) * orientation.normalized().cast<float>();
+}
+
+/// The mapped full model of a detection's chosen candidate.
+Points mapped_model(const Detector& detector, const Candidate& candidate) {
+    const Points& points = detector.database().full_models[candidate.full_model].points;
+    return (candidate.pose.topLeftCorner<3, 3>() * points).colwise() + candidate.pose.topRightCorner<3, 1>();
+}
+
+json detections_json(const DetectOptions& options, const Detector& detector, const DetectionResult& result,
+                     const Eigen::Isometry3f& pose) {
+    const ModelDatabase& database = detector.database();
+    json detections = json::array();
+    for (const Detection& detection : result.detections) {
+        json item = {{"cluster", detection.cluster},
+                     {"class", detection.object_class ? json(*detection.object_class) : json(nullptr)}};
+        const Candidate* best = detection.best_candidate();
+        if (best) {
+            const ModelEntry& entry = database.entries[best->entry];
+            item["model"] = database.full_models[best->full_model].name;
+            item["model_id"] = best->full_model;
+            item["entry"] = best->entry;
+            item["cut"] = cut_kind_name(entry.kind);
+            item["cut_m"] = entry.cut_m;
+            item["pose"] = matrix_json(best->pose);
+            item["score"] = best->score;
+            item["two_way_score"] = best->two_way_score;
+            item["vfh_distance"] = best->vfh_distance;
+            item["unoccluded_points"] = best->unoccluded_points;
+            item["verdict"] = candidate_verdict_name(best->verdict);
+        } else {
+            for (const char* key : {"model", "model_id", "entry", "cut", "cut_m", "pose", "score", "two_way_score",
+                                    "vfh_distance", "unoccluded_points", "verdict"})
+                item[key] = nullptr;
+        }
+        item["candidates"] = detection.candidates.size();
+        item["points"] = detection.points;
+        detections.push_back(std::move(item));
+    }
+    const DetectionTimings& t = result.timing;
+    return {{"scan", options.scan},
+            {"database", options.db},
+            {"sensor_pose", matrix_json(pose.matrix())},
+            {"frame", options.frame == CloudFrame::camera ? "camera" : "world"},
+            {"clusters_found", result.clusters_found},
+            {"segmented_points", result.segmented_points},
+            {"detections", std::move(detections)},
+            {"timing_ms",
+             {{"segmentation", t.segmentation_ms},
+              {"features", t.features_ms},
+              {"world", t.world_ms},
+              {"verification", t.verification_ms},
+              {"icp_sum", t.icp_ms},
+              {"occlusion_sum", t.occlusion_ms},
+              {"scoring_sum", t.scoring_ms},
+              {"total", t.total_ms}}}};
+}
+
+std::uint32_t pack_rgb(int r, int g, int b) {
+    return 0xFF000000u | static_cast<std::uint32_t>(r) << 16 | static_cast<std::uint32_t>(g) << 8 | static_cast<std::uint32_t>(b);
+}
+
+/// The scan (grey), its clusters (one muted colour each, label = cluster id) and every verified
+/// model in place (chairs orange, tables blue, others green; label = its cluster's id).
+PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const Points& world_points,
+                         const DetectionResult& result) {
+    std::vector<Points> models;
+    std::vector<std::uint32_t> model_labels, model_colours;
+    for (const Detection& detection : result.detections)
+        if (detection.object_class) {
+            models.push_back(mapped_model(detector, *detection.best_candidate()));
+            model_labels.push_back(detection.cluster);
+            const std::string& name = *detection.object_class;
+            model_colours.push_back(name == "chair" ? pack_rgb(255, 140, 0) : name == "table" ? pack_rgb(30, 110, 255) : pack_rgb(40, 200, 60));
+        }
+    Eigen::Index total = world_points.cols();
+    for (const Points& model : models) total += model.cols();
+    PointCloud cloud = PointCloud::unorganized(static_cast<std::size_t>(total));
+    cloud.points.leftCols(world_points.cols()) = world_points;
+    cloud.rgba.assign(cloud.size(), pack_rgb(150, 150, 150));
+    cloud.label.assign(cloud.size(), 0);
+    static constexpr int kPalette[][3] = {{166, 206, 227}, {178, 223, 138}, {251, 154, 153}, {253, 191, 111},
+                                          {202, 178, 214}, {255, 255, 153}, {141, 211, 199}, {190, 186, 218}};
+    for (const Detection& detection : result.detections) {
+        const int* c = kPalette[detection.cluster % std::size(kPalette)];
+        for (std::uint32_t i : detection.points) {
+            cloud.rgba[i] = pack_rgb(c[0], c[1], c[2]);
+            cloud.label[i] = detection.cluster;
+        }
+    }
+    Eigen::Index at = world_points.cols();
+    for (std::size_t m = 0; m < models.size(); ++m) {
+        cloud.points.middleCols(at, models[m].cols()) = models[m];
+        for (Eigen::Index i = 0; i < models[m].cols(); ++i) {
+            cloud.rgba[static_cast<std::size_t>(at + i)] = model_colours[m];
+            cloud.label[static_cast<std::size_t>(at + i)] = model_labels[m];
+        }
+        at += models[m].cols();
+    }
+    cloud.viewpoint = scan.viewpoint;
+    return cloud;
+}
+
+json read_json(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw IoError(path, "cannot open");
+    try {
+        return json::parse(in);
+    } catch (const json::exception& error) {
+        throw IoError(path, std::string("not JSON: ") + error.what());
+    }
+}
+
+/// The table of detections against `vpod scan`'s ground truth: each cluster is the truth
+/// object most of its points came from (the scan's label field).
+void print_truth_table(const DetectOptions& options, const Detector& detector, const PointCloud& scan,
+                       const DetectionResult& result) {
+    if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
+    const json truth = read_json(options.truth);
+    std::map<std::uint32_t, json> objects;
+    try {
+        for (const json& object : truth.at("objects")) objects[object.at("id").get<std::uint32_t>()] = object;
+    } catch (const json::exception& error) {
+        throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
+    }
+    const auto furniture = [](const json& object) {
+        const std::string c = object.at("class").get<std::string>();
+        return c == "chair" || c == "table";
+    };
+    std::printf("%-7s %6s  %-24s %5s  %-6s %-24s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
+                "model (cut)", "score", "2-way", "vfh", "xy err", "outcome");
+    std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
+    int true_positives = 0, false_positives = 0, wrong_class = 0;
+    for (const Detection& detection : result.detections) {
+        std::map<std::uint32_t, std::size_t> votes;
+        for (std::uint32_t i : detection.points) ++votes[scan.label[i]];
+        std::uint32_t label = 0;
+        std::size_t most = 0;
+        for (const auto& [l, count] : votes)
+            if (count > most) label = l, most = count;
+        const auto object = objects.find(label);
+        std::string truth_name = "floor";
+        std::string truth_class = "other";
+        double seen = 1.0;
+        if (object != objects.end()) {
+            truth_class = object->second.at("class").get<std::string>();
+            truth_name = std::to_string(label) + " " + object->second.at("type").get<std::string>() + " (" + truth_class + ")";
+            seen = object->second.value("visible_fraction", json(1.0)).is_number() ? object->second["visible_fraction"].get<double>() : 1.0;
+        }
+        const Candidate* best = detection.best_candidate();
+        std::string model = "-";
+        char score[16] = "-", two_way[16] = "-", vfh[16] = "-", error[16] = "-";
+        if (best) {
+            const ModelEntry& entry = detector.database().entries[best->entry];
+            model = detector.database().full_models[best->full_model].name;
+            if (entry.kind != CutKind::full) model += " " + std::string(cut_kind_name(entry.kind));
+            std::snprintf(score, sizeof score, "%.2f", best->score);
+            std::snprintf(two_way, sizeof two_way, "%.2f", best->two_way_score);
+            std::snprintf(vfh, sizeof vfh, "%.0f", static_cast<double>(best->vfh_distance));
+        }
+        const std::string found_class = detection.object_class.value_or("-");
+        std::string outcome;
+        if (detection.object_class) {
+            if (object != objects.end() && *detection.object_class == truth_class) {
+                outcome = "correct";
+                ++true_positives;
+                found[label] = true;
+                // Footprint centre of the mapped model against the object's position.
+                const Points m = mapped_model(detector, *best);
+                const Eigen::Vector2f centre = (m.rowwise().minCoeff() + m.rowwise().maxCoeff()).head<2>() / 2;
+                const json& p = object->second.at("position");
+                const Eigen::Vector2f truth_xy(p.at(0).get<float>(), p.at(1).get<float>());
+                std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_xy).norm()));
+            } else if (object != objects.end() && furniture(object->second)) {
+                outcome = "WRONG CLASS";
+                ++wrong_class;
+            } else {
+                outcome = "FALSE POSITIVE";
+                ++false_positives;
+            }
+        } else {
+            outcome = object != objects.end() && furniture(object->second) ? "MISSED" : "correct (none)";
+        }
+        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-24s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
+                    truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, vfh, error,
+                    outcome.c_str());
+    }
+    int furniture_count = 0;
+    for (const auto& [id, object] : objects) {
+        if (!furniture(object)) continue;
+        ++furniture_count;
+        if (!found.count(id))
+            std::printf("  not found: %u %s (%s), %.0f%% visible\n", id, object.at("type").get<std::string>().c_str(),
+                        object.at("class").get<std::string>().c_str(),
+                        object["visible_fraction"].is_number() ? 100 * object["visible_fraction"].get<double>() : 0.0);
+    }
+    std::printf("furniture found: %d of %d; wrong class: %d; false positives: %d\n", true_positives, furniture_count,
+                wrong_class, false_positives);
+}
+
+void run_detect(DetectOptions& options) {
+    const PointCloud scan = read_cloud(options.scan);
+    const Eigen::Isometry3f pose = sensor_pose(options, scan);
+    options.config.use_two_way_score = !options.one_way;
+    ModelDatabase database = load_database(options.db);
+    std::unique_ptr<Detector> detector;
+    DetectionResult result;
+    try {
+        detector = std::make_unique<Detector>(std::move(database), options.config);
+        result = detector->detect(scan.points, pose, options.frame);
+    } catch (const std::invalid_argument& error) {
+        throw CLI::ValidationError("detect", error.what());
+    }
+    const std::string json_text = detections_json(options, *detector, result, pose).dump(1) + "\n";
+    write_file_atomically(options.out, json_text);
+    if (!options.cloud_out.empty()) {
+        const Points world_points = options.frame == CloudFrame::camera
+                                        ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
+                                                 pose.translation())
+                                        : scan.points;
+        const std::optional<CloudFormat> format = format_for_extension(options.cloud_out);
+        write_cloud(options.cloud_out, labeled_cloud(*detector, scan, world_points, result),
+                    format.value_or(CloudFormat::PlyBinary));
+    }
+    if (!options.truth.empty()) print_truth_table(options, *detector, scan, result);
+    std::size_t classified = 0;
+    for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
+    const DetectionTimings& t = result.timing;
+    std::printf("%zu clusters, %zu kept, %zu classified in %.1f ms (segmentation %.1f, features %.1f, world %.1f, "
+                "verification %.1f); wrote %s\n",
+                result.clusters_found, result.detections.size(), classified, t.total_ms, t.segmentation_ms,
+                t.features_ms, t.world_ms, t.verification_ms, options.out.c_str());
+}
+
+}  // namespace
+
+void add_detect_command(CLI::App& app) {
+    auto options = std::make_shared<DetectOptions>();
+    CLI::App* command = app.add_subcommand("detect", "Detect chairs and tables in a scan against a model database (VPOD)");
+    command->add_option("SCAN", options->scan, "Scan (PCD, PLY or XYZ)")->required();
+    command->add_option("--db", options->db, "Model database (.vpod, from `vpod db build`)")->required();
+    command->add_option("--out", options->out, "Detections as JSON")->required();
+    command->add_option("--cloud-out", options->cloud_out,
+                        "Coloured cloud: the scan, its clusters and the verified models in place (.ply, .pcd)");
+    command->add_option("--sensor-pose", options->sensor_pose,
+                        "Sensor pose in the world: x y z [qw qx qy qz] (default: the scan's VIEWPOINT)")
+        ->expected(3, 7);
+    command->add_option("--frame", options->frame, "world (z up, floor z = 0) or camera (z forward, y down)")
+        ->transform(CLI::CheckedTransformer(std::map<std::string, CloudFrame>{{"world", CloudFrame::world},
+                                                                              {"camera", CloudFrame::camera}}));
+    command->add_option("--truth", options->truth, "Ground truth of the scan (`vpod scan`'s .gt.json): print a table");
+    command->add_option("--top-k", options->config.top_k, "Candidates per cluster")->capture_default_str();
+    command->add_option("--max-vfh-distance", options->config.max_vfh_distance, "VFH distance threshold");
+    command->add_option("--min-score", options->config.min_score, "One-way score to verify")->capture_default_str();
+    command->add_option("--min-two-way-score", options->config.min_two_way_score, "Two-way score to verify")
+        ->capture_default_str();
+    command->add_flag("--one-way", options->one_way, "Verify on the one-way score alone (the paper's)");
+    command->add_option("--min-evidence", options->config.min_evidence, "Unoccluded model points needed")
+        ->capture_default_str();
+    command->callback([options] { run_detect(*options); });
+}
+
+}  // namespace vpod::cli
