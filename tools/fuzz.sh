@@ -11,7 +11,19 @@ CXX=clang++-14 bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWi
 
 corpus="$build_dir/corpus"
 rm -rf "$corpus"
-mkdir -p "$corpus/pcd" "$corpus/ply"
+mkdir -p "$corpus/pcd" "$corpus/ply" "$corpus/scene" "$corpus/database"
+cp "$root"/data/office30/*.json "$root"/data/reference/*.json "$corpus/scene/"
+# A one-view database: the smallest valid .vpod to mutate from.
+models="$build_dir/fuzz-models"
+rm -rf "$models"
+"$build_dir/tools/vpod" acquire --builtin box --out "$models" > /dev/null
+python3 - "$models/manifest.json" <<'PY'
+import json, sys
+manifest = json.load(open(sys.argv[1]))
+manifest["scans"] = manifest["scans"][:1]
+json.dump(manifest, open(sys.argv[1], "w"))
+PY
+"$build_dir/tools/vpod" db build --models "$models" --out "$corpus/database/box.vpod" > /dev/null
 for cloud in "$root"/data/pcl/*.pcd; do
   name=$(basename "$cloud" .pcd)
   size=$(stat -c %s "$cloud")
@@ -27,7 +39,7 @@ for cloud in "$root"/data/pcl/*.pcd; do
 done
 
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-for format in pcd ply; do
+for format in pcd ply scene database; do
   mkdir -p "$build_dir/findings-$format"
   mkdir -p "$build_dir/fuzz-corpus-$format"
   "$build_dir/tests/fuzz/fuzz_$format" -max_total_time="$seconds" -max_len=262144 -rss_limit_mb=2048 \

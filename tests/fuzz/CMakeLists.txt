@@ -1,12 +1,16 @@
-# libFuzzer targets for the cloud parsers. Configure a separate build with clang, e.g.
+# libFuzzer targets for every parser: clouds, scene files and the .vpod database. Configure a separate build with clang, e.g.
 #   CXX=clang++-14 cmake -B build-fuzz -DVPOD_BUILD_FUZZERS=ON -DVPOD_SANITIZE=ON
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "VPOD_BUILD_FUZZERS needs clang (libFuzzer)")
 endif()
-foreach(format pcd ply)
+set(fuzz_pcd_library vpod::io)
+set(fuzz_ply_library vpod::io)
+set(fuzz_scene_library vpod::scanner)
+set(fuzz_database_library vpod::engine)
+foreach(format pcd ply scene database)
   add_executable(fuzz_${format} fuzz_${format}.cpp)
   vpod_target_defaults(fuzz_${format})
   target_compile_options(fuzz_${format} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${format} PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(fuzz_${format} PRIVATE vpod::io)
+  target_link_libraries(fuzz_${format} PRIVATE ${fuzz_${format}_library})
 endforeach()
