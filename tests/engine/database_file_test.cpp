@@ -280,6 +280,55 @@ TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
     EXPECT_NE(out.find("table"), std::string::npos) << out;
 }
 
+TEST_F(DbCommand, DetectWritesOneEntryPerKeptClusterWithTheDocumentedFields) {
+    write_object("box_chair", "chair", {0.45f, 0.45f, 0.9f}, 2);
+    const std::string db = (dir_ / "db.vpod").string();
+    std::string out, err;
+    ASSERT_EQ(run("db build --models " + (dir_ / "models").string() + " --out " + db, &out, &err), 0) << err;
+    // Two chair-sized boxes standing on the floor 2 m and 3 m ahead of a sensor 1.5 m high.
+    PointCloud scan;
+    const Points near = box_surface({2.005f, -1.0f, 0.005f}, {0.45f, 0.45f, 0.9f});
+    const Points far = box_surface({3.005f, 1.0f, 0.005f}, {0.45f, 0.45f, 0.9f});
+    scan.points.resize(3, near.cols() + far.cols());
+    scan.points << near, far;
+    scan.width = static_cast<std::uint32_t>(scan.points.cols());
+    scan.viewpoint.origin = Eigen::Vector3d(0, 0, 1.5);
+    const std::filesystem::path scan_path = dir_ / "scan.pcd", json_path = dir_ / "detections.json";
+    write_cloud(scan_path, scan, CloudFormat::PcdBinary);
+
+    ASSERT_EQ(run("detect " + scan_path.string() + " --db " + db + " --out " + json_path.string(), &out, &err), 0) << err;
+    const nlohmann::json result = nlohmann::json::parse(slurp(json_path));
+    EXPECT_EQ(result["scan"], scan_path.string());
+    ASSERT_EQ(result["sensor_pose"].size(), 16u);
+    EXPECT_DOUBLE_EQ(result["sensor_pose"][11].get<double>(), 1.5);  // row-major: z of the translation
+    ASSERT_EQ(result["detections"].size(), 2u);
+    std::vector<bool> claimed(static_cast<std::size_t>(scan.points.cols()), false);
+    for (const nlohmann::json& detection : result["detections"]) {
+        for (const char* key : {"cluster", "class", "model", "pose", "score", "two_way_score", "vfh_distance",
+                                "unoccluded_points", "points"})
+            EXPECT_TRUE(detection.contains(key)) << key;
+        EXPECT_TRUE(detection["class"].is_null() || detection["class"] == "chair") << detection["class"];
+        ASSERT_EQ(detection["pose"].size(), 16u);
+        EXPECT_GT(detection["points"].size(), 100u);
+        for (const nlohmann::json& index : detection["points"]) {
+            const auto i = index.get<std::size_t>();
+            ASSERT_LT(i, claimed.size());
+            EXPECT_FALSE(claimed[i]) << "point " << i << " in two clusters";
+            claimed[i] = true;
+        }
+    }
+    for (const char* stage : {"segmentation", "features", "world", "verification", "total"})
+        EXPECT_GE(result["timing_ms"][stage].get<double>(), 0.0) << stage;
+
+    // A missing database or scan exits 2, names the file and leaves no output behind.
+    std::filesystem::remove(json_path);
+    EXPECT_EQ(run("detect " + scan_path.string() + " --db " + (dir_ / "absent.vpod").string() + " --out " + json_path.string(), &out, &err), 2);
+    EXPECT_NE(err.find("absent.vpod"), std::string::npos) << err;
+    EXPECT_EQ(run("detect " + (dir_ / "absent.pcd").string() + " --db " + db + " --out " + json_path.string(), &out, &err), 2);
+    EXPECT_NE(err.find("absent.pcd"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(json_path));
+}
+
 TEST_F(DbCommand, BadInputExitsWithStatusTwoAndSaysWhy) {
     std::string out, err;
     std::ofstream(dir_ / "junk.vpod") << "not a database at all, but long enough to hold a header. 0123456789";
