@@ -584,7 +584,10 @@ const BuiltinType* find_builtin(std::string_view name) {
 
 TriangleMesh make_builtin(std::string_view type, const BuiltinParams& params) {
     const Generator& g = find_generator(type);
-    for (const auto& [name, value] : params) {
+    for (const auto& param : params) {
+        // Named copies rather than a structured binding: clang 14 cannot capture bindings in lambdas.
+        const std::string& name = param.first;
+        const double value = param.second;
         const auto& specs = g.type.params;
         const auto spec = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == name; });
         if (spec == specs.end()) {
