@@ -144,7 +144,10 @@ BuiltinSource parse_builtin(const Checker& check, const json& value, const std::
     if (!value.contains("params")) return source;
     const std::string params_pointer = pointer + "/params";
     check.object(value["params"], params_pointer);
-    for (const auto& [key, item] : value["params"].items()) {
+    for (const auto& entry : value["params"].items()) {
+        // Named copies rather than a structured binding: clang 14 cannot capture bindings in lambdas.
+        const std::string key = entry.key();
+        const json& item = entry.value();
         const std::string param_pointer = params_pointer + "/" + pointer_token(key);
         const auto spec = std::find_if(type->params.begin(), type->params.end(),
                                        [&](const ParamSpec& p) { return p.name == key; });
