@@ -13,7 +13,6 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -27,47 +26,6 @@ double ms_since(Clock::time_point start) {
 }
 
 constexpr std::uint32_t kNowhere = std::numeric_limits<std::uint32_t>::max();
-
-/// segment_scan's steps (the tests check that both agree), remembering for every input column
-/// the segmented column it went to (kNowhere once dropped): detections name input points.
-SegmentedScan segment_tracked(const Points& scan, const SegmentationConfig& config,
-                              std::vector<std::uint32_t>& destination) {
-    destination.resize(static_cast<std::size_t>(scan.cols()));
-    std::iota(destination.begin(), destination.end(), 0u);
-    Points points = scan;
-    const auto keep = [&](const Indices& kept) {
-        std::vector<std::uint32_t> position(static_cast<std::size_t>(points.cols()), kNowhere);
-        for (std::size_t k = 0; k < kept.size(); ++k) position[kept[k]] = static_cast<std::uint32_t>(k);
-        for (std::uint32_t& d : destination)
-            if (d != kNowhere) d = position[d];
-        points = select_points(points, kept);
-    };
-    if (config.statistical_outliers) keep(statistical_outlier_removal(points, *config.statistical_outliers));
-    if (config.radius_outliers) keep(radius_outlier_removal(points, *config.radius_outliers));
-    if (config.voxel_grid) {
-        VoxelGridResult grid = voxel_grid_labeled(points, *config.voxel_grid);
-        for (std::uint32_t& d : destination)
-            if (d != kNowhere) d = grid.voxel_of_point[d];  // kNoVoxel == kNowhere
-        points = std::move(grid.centroids);
-    }
-    if (config.ground_plane) keep(fit_ground_plane(points, *config.ground_plane).off_plane);
-    else keep(above_ground(points, config.ground_z));
-
-    SegmentedScan result;
-    result.points = std::move(points);
-    for (Indices& indices : euclidean_clusters(result.points, config.clustering)) {
-        SegmentedCluster cluster;
-        for (std::uint32_t i : indices) {
-            cluster.box.extend(result.points.col(i));
-            cluster.centroid += result.points.col(i);
-        }
-        cluster.centroid /= static_cast<float>(indices.size());
-        cluster.verdict = prefilter_box(cluster.box, config.prefilter);
-        cluster.indices = std::move(indices);
-        result.clusters.push_back(std::move(cluster));
-    }
-    return result;
-}
 
 /// The per-cluster structures every candidate of that cluster shares.
 struct ClusterWorld {
@@ -150,8 +108,8 @@ DetectionResult Detector::detect(const Points& scan, const Eigen::Isometry3f& se
     const Points& input = frame == CloudFrame::camera ? transformed : scan;
 
     DetectionResult result;
-    std::vector<std::uint32_t> destination;
-    const SegmentedScan segmented = segment_tracked(input, config_.segmentation, destination);
+    const SegmentedScan segmented = segment_scan(input, config_.segmentation);
+    const std::vector<std::uint32_t>& destination = segmented.segmented_of_input;
     result.clusters_found = segmented.clusters.size();
     result.segmented_points = static_cast<std::size_t>(segmented.points.cols());
     result.timing.segmentation_ms = ms_since(start);
@@ -174,7 +132,7 @@ DetectionResult Detector::detect(const Points& scan, const Eigen::Isometry3f& se
             for (std::uint32_t i : kept_indices[s]) slot_of_point[i] = static_cast<std::uint32_t>(s);
         }
         for (std::size_t i = 0; i < destination.size(); ++i)
-            if (destination[i] != kNowhere && slot_of_point[destination[i]] != kNowhere)
+            if (destination[i] != kNotSegmented && slot_of_point[destination[i]] != kNowhere)
                 result.detections[slot_of_point[destination[i]]].points.push_back(static_cast<std::uint32_t>(i));
     }
     if (n == 0) {

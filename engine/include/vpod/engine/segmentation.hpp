@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -37,11 +38,17 @@ struct SegmentedCluster {
     PrefilterVerdict verdict = PrefilterVerdict::Kept;
 };
 
+/// segmented_of_input value of an input point that no longer exists after segmentation.
+inline constexpr std::uint32_t kNotSegmented = std::numeric_limits<std::uint32_t>::max();
+
 struct SegmentedScan {
     /// The scan after outlier removal, downsampling and ground removal: what clusters index.
     Points points;
     /// Every cluster clustering found, largest first, with the prefilter's verdict on it.
     std::vector<SegmentedCluster> clusters;
+    /// For every input column, the column of `points` it went to (its voxel's centroid), or
+    /// kNotSegmented once a step dropped it: how results on `points` name input points.
+    std::vector<std::uint32_t> segmented_of_input;
 };
 
 /// Segments a scan. Deterministic for any thread count. Throws std::invalid_argument for
