@@ -1,5 +1,7 @@
 #include "vpod/engine/database_file.hpp"
 
+#include "../support/box_surface.hpp"
+
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
 
@@ -22,24 +24,7 @@
 namespace vpod {
 namespace {
 
-/// A box's outer faces on a 1 cm grid (corner `low`).
-Points box_surface(const Eigen::Vector3f& low, const Eigen::Vector3f& size) {
-    std::vector<Eigen::Vector3f> points;
-    const Eigen::Vector3i steps = (size * 100.0f).array().round().cast<int>();
-    for (int axis = 0; axis < 3; ++axis)
-        for (int side = 0; side < 2; ++side)
-            for (int i = 0; i <= steps[(axis + 1) % 3]; ++i)
-                for (int j = 0; j <= steps[(axis + 2) % 3]; ++j) {
-                    Eigen::Vector3f p(0, 0, 0);
-                    p[axis] = side ? size[axis] : 0.0f;
-                    p[(axis + 1) % 3] = 0.01f * static_cast<float>(i);
-                    p[(axis + 2) % 3] = 0.01f * static_cast<float>(j);
-                    points.push_back(low + p);
-                }
-    Points out(3, static_cast<Eigen::Index>(points.size()));
-    for (std::size_t i = 0; i < points.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points[i];
-    return out;
-}
+using test::box_surface;
 
 const ModelDatabase& small_database() {
     static const ModelDatabase db = [] {
