@@ -114,22 +114,24 @@ DetectionResult Detector::detect(const Points& scan, const Eigen::Isometry3f& se
     result.segmented_points = static_cast<std::size_t>(segmented.points.cols());
     result.timing.segmentation_ms = ms_since(start);
 
-    std::vector<std::uint32_t> kept;  // cluster numbers of the prefilter's survivors
-    std::vector<Indices> kept_indices;
+    std::vector<std::uint32_t> reported;  // cluster numbers of the prefilter's survivors (or all)
+    std::vector<Indices> reported_indices;
     for (std::size_t c = 0; c < segmented.clusters.size(); ++c)
-        if (segmented.clusters[c].verdict == PrefilterVerdict::Kept) {
-            kept.push_back(static_cast<std::uint32_t>(c));
-            kept_indices.push_back(segmented.clusters[c].indices);
+        if (config_.report_prefiltered || segmented.clusters[c].verdict == PrefilterVerdict::Kept) {
+            reported.push_back(static_cast<std::uint32_t>(c));
+            reported_indices.push_back(segmented.clusters[c].indices);
         }
-    const std::size_t n = kept.size();
+    const std::size_t n = reported.size();
     result.detections.resize(n);
     {
         std::vector<std::uint32_t> slot_of_point(static_cast<std::size_t>(segmented.points.cols()), kNowhere);
         for (std::size_t s = 0; s < n; ++s) {
             Detection& detection = result.detections[s];
-            detection.cluster = kept[s] + 1;
-            detection.centroid = segmented.clusters[kept[s]].centroid;
-            for (std::uint32_t i : kept_indices[s]) slot_of_point[i] = static_cast<std::uint32_t>(s);
+            const SegmentedCluster& cluster = segmented.clusters[reported[s]];
+            detection.cluster = reported[s] + 1;
+            detection.centroid = cluster.centroid;
+            detection.prefilter = cluster.verdict;
+            for (std::uint32_t i : reported_indices[s]) slot_of_point[i] = static_cast<std::uint32_t>(s);
         }
         for (std::size_t i = 0; i < destination.size(); ++i)
             if (destination[i] != kNotSegmented && slot_of_point[destination[i]] != kNowhere)
@@ -148,22 +150,23 @@ DetectionResult Detector::detect(const Points& scan, const Eigen::Isometry3f& se
     tbb::parallel_invoke(
         [&] {
             const Clock::time_point t = Clock::now();
-            std::vector<std::optional<VfhHistogram>> vfhs(n);
             tbb::parallel_for(std::size_t{0}, n, [&](std::size_t s) {
                 const SurfaceNormals normals = estimate_cluster_normals(
-                    segmented.points, kept_indices[s], {0, database_.config.normal_radius_m, viewpoint});
+                    segmented.points, reported_indices[s], {0, database_.config.normal_radius_m, viewpoint});
                 // The database leaves out models with fewer normals than this; so do clusters.
                 const auto valid = static_cast<std::size_t>(std::count(normals.valid.begin(), normals.valid.end(), 1));
                 if (valid < std::max<std::size_t>(database_.config.min_points, 2)) return;
                 VfhParams params;
                 params.viewpoint = viewpoint;
-                vfhs[s] = compute_vfh(select_points(segmented.points, kept_indices[s]), normals.normals, params);
+                result.detections[s].vfh =
+                    compute_vfh(select_points(segmented.points, reported_indices[s]), normals.normals, params);
             });
             HistogramMatrix queries(kVfhBins);
             std::vector<std::size_t> query_slot;
             for (std::size_t s = 0; s < n; ++s)
-                if (vfhs[s]) {
-                    queries.append(*vfhs[s]);
+                if (const Detection& detection = result.detections[s];
+                    detection.vfh && detection.prefilter == PrefilterVerdict::Kept) {
+                    queries.append(*detection.vfh);
                     query_slot.push_back(s);
                 }
             if (queries.rows() > 0) {
@@ -175,10 +178,11 @@ DetectionResult Detector::detect(const Points& scan, const Eigen::Isometry3f& se
         },
         [&] {
             const Clock::time_point t = Clock::now();
-            scene = std::make_unique<OcclusionScene>(segmented.points, kept_indices, viewpoint, config_.occlusion);
+            scene = std::make_unique<OcclusionScene>(segmented.points, reported_indices, viewpoint, config_.occlusion);
             world_grid = std::make_unique<RadiusGrid>(segmented.points, config_.score_radius);
             tbb::parallel_for(std::size_t{0}, n, [&](std::size_t s) {
-                clusters[s].points = select_points(segmented.points, kept_indices[s]);
+                if (result.detections[s].prefilter != PrefilterVerdict::Kept) return;
+                clusters[s].points = select_points(segmented.points, reported_indices[s]);
                 clusters[s].icp_target = std::make_unique<PointIndex>(clusters[s].points);
                 clusters[s].grid = std::make_unique<RadiusGrid>(clusters[s].points, config_.score_radius);
             });

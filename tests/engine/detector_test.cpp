@@ -147,6 +147,45 @@ TEST(Detector, ClustersAreSegmentScansAndPointsIndexTheInput) {
     EXPECT_EQ(kept, result.detections.size());
 }
 
+TEST(Detector, ReportsPrefilteredClustersOnlyWhenAsked) {
+    scanner::SceneObject chair = reference_chair();
+    chair.position = {2.2f, 0.6f, 0.0f};
+    scanner::SceneObject wall;
+    wall.source = scanner::BuiltinSource{"wall", {{"width", 3.0}, {"height", 2.4}}};
+    wall.position = {4.0f, 0.0f, 0.0f};  // along y, behind the chair
+    const SceneScan scene = scan_scene({chair, wall});
+
+    const DetectionResult kept_only = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
+    DetectorConfig config = chair_detector().config();
+    config.report_prefiltered = true;
+    const DetectionResult all = Detector(chair_models().database, config).detect(scene.scan.cloud.points, scene.sensor_pose);
+
+    ASSERT_EQ(all.detections.size(), all.clusters_found);
+    const Detection* wall_cluster = detection_of(all, scene.scan, 2);
+    ASSERT_NE(wall_cluster, nullptr);
+    EXPECT_EQ(wall_cluster->prefilter, PrefilterVerdict::TooLarge);
+    EXPECT_TRUE(wall_cluster->vfh.has_value());
+    EXPECT_TRUE(wall_cluster->candidates.empty());
+    EXPECT_FALSE(wall_cluster->object_class.has_value());
+    EXPECT_EQ(detection_of(kept_only, scene.scan, 2), nullptr);
+
+    // The kept clusters come out the same either way.
+    std::vector<const Detection*> kept;
+    for (const Detection& detection : all.detections)
+        if (detection.prefilter == PrefilterVerdict::Kept) kept.push_back(&detection);
+    ASSERT_EQ(kept.size(), kept_only.detections.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+        EXPECT_EQ(kept[i]->cluster, kept_only.detections[i].cluster);
+        EXPECT_EQ(kept[i]->vfh, kept_only.detections[i].vfh);
+        EXPECT_EQ(kept[i]->object_class, kept_only.detections[i].object_class);
+        EXPECT_EQ(kept[i]->candidates.size(), kept_only.detections[i].candidates.size());
+    }
+    const Detection* found = detection_of(kept_only, scene.scan, 1);
+    ASSERT_NE(found, nullptr);
+    ASSERT_TRUE(found->vfh.has_value());
+    EXPECT_EQ(found->object_class, std::optional<std::string>("chair"));
+}
+
 TEST(Detector, ABoardTheSizeOfAChairBackIsNotAChair) {
     scanner::SceneObject board;
     board.source = scanner::BuiltinSource{"board", {{"width", 0.44}, {"height", 0.45}}};

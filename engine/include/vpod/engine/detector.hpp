@@ -24,6 +24,7 @@
 #include "vpod/kernels/icp.hpp"
 #include "vpod/kernels/occlusion.hpp"
 #include "vpod/kernels/types.hpp"
+#include "vpod/kernels/vfh.hpp"
 
 #include <Eigen/Geometry>
 
@@ -80,6 +81,9 @@ struct DetectorConfig {
     bool use_two_way_score = true;
     double min_two_way_score = 0.5;
     std::uint32_t min_evidence = 100;
+    /// Also report the clusters the prefilter drops, with their verdict and VFH but no
+    /// candidates: what an evaluation of VFH without the prefilter needs (issue 6).
+    bool report_prefiltered = false;
 };
 
 /// The frame the scan's points are in. world: z up, floor at z = 0 (vpod's scanner, `vpod
@@ -117,7 +121,7 @@ struct Candidate {
     CandidateVerdict verdict = CandidateVerdict::icp_failed;
 };
 
-/// One cluster that passed the prefilter.
+/// One cluster that passed the prefilter (or any cluster, with report_prefiltered).
 struct Detection {
     /// 1 + the cluster's place in the segmentation's list (largest first), as `vpod segment`
     /// numbers them; clusters the prefilter drops take their ids too, so ids may skip.
@@ -126,6 +130,11 @@ struct Detection {
     /// centroid in the cluster brings every input point of that voxel).
     Indices points;
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< of the segmented points, world frame
+    /// Kept, unless report_prefiltered reports a dropped cluster (which has no candidates).
+    PrefilterVerdict prefilter = PrefilterVerdict::Kept;
+    /// The cluster's VFH, the query of the match step; nullopt for a cluster too sparse for
+    /// normals (fewer valid normals than the database's min_points).
+    std::optional<VfhHistogram> vfh;
     /// The class of the chosen candidate; nullopt when no candidate was verified.
     std::optional<std::string> object_class;
     /// Index into `candidates` of the chosen verified candidate, or when none was verified the
@@ -153,7 +162,7 @@ struct DetectionTimings {
 };
 
 struct DetectionResult {
-    std::vector<Detection> detections;  ///< one per kept cluster, ascending cluster id
+    std::vector<Detection> detections;  ///< one per reported cluster, ascending cluster id
     std::size_t clusters_found = 0;     ///< before the prefilter
     std::size_t segmented_points = 0;   ///< points left after outlier, voxel and floor removal
     DetectionTimings timing;
