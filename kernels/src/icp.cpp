@@ -123,7 +123,8 @@ void check(const IcpParams& params, const Eigen::Matrix4f& initial) {
         throw std::invalid_argument("align_icp: max_correspondence_distance must be positive and finite");
     if (!positive(params.translation_epsilon) || !positive(params.rotation_epsilon_deg))
         throw std::invalid_argument("align_icp: the convergence epsilons must be positive and finite");
-    if (params.max_source_points < 3) throw std::invalid_argument("align_icp: max_source_points must be at least 3");
+    if (params.max_source_points < 3 || params.coarse_source_points < 3)
+        throw std::invalid_argument("align_icp: max_source_points and coarse_source_points must be at least 3");
     const Eigen::Matrix3f r = initial.topLeftCorner<3, 3>();
     if (!initial.allFinite() || initial.row(3) != Eigen::RowVector4f(0, 0, 0, 1) ||
         !(r.transpose() * r).isApprox(Eigen::Matrix3f::Identity(), 1e-3f) || r.determinant() < 0)
@@ -132,34 +133,57 @@ void check(const IcpParams& params, const Eigen::Matrix4f& initial) {
 
 }  // namespace
 
+namespace {
+
+/// Every stride-th point of `points`, stride = ceil(size / max): a fixed subsample, so equal
+/// inputs give equal results.
+std::vector<Eigen::Vector3f> every_nth(const std::vector<Eigen::Vector3f>& points, std::size_t max) {
+    const std::size_t stride = std::max<std::size_t>((points.size() + max - 1) / max, 1);
+    std::vector<Eigen::Vector3f> kept;
+    kept.reserve(points.size() / stride + 1);
+    for (std::size_t j = 0; j < points.size(); j += stride) kept.push_back(points[j]);
+    return kept;
+}
+
+}  // namespace
+
 IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial,
                     const IcpParams& params) {
     check(params, initial);
-    // Every stride-th finite point: a fixed subsample, so equal inputs give equal results.
-    std::vector<Eigen::Index> finite;
+    std::vector<Eigen::Vector3f> finite;
+    finite.reserve(static_cast<std::size_t>(source.cols()));
     for (Eigen::Index i = 0; i < source.cols(); ++i)
-        if (source.col(i).allFinite()) finite.push_back(i);
-    const std::size_t stride = (finite.size() + params.max_source_points - 1) / params.max_source_points;
-    std::vector<Eigen::Vector3f> used;
-    for (std::size_t j = 0; j < finite.size(); j += std::max<std::size_t>(stride, 1)) used.push_back(source.col(finite[j]));
+        if (source.col(i).allFinite()) finite.push_back(source.col(i));
+    const std::vector<Eigen::Vector3f> used = every_nth(finite, params.max_source_points);
+    const std::vector<Eigen::Vector3f> coarse = every_nth(used, params.coarse_source_points);
 
     IcpResult result;
     result.source_points_used = static_cast<std::uint32_t>(used.size());
     Eigen::Matrix4d transform = initial.cast<double>();
+    // The coarse phase ends at a step below kCoarseFactor x the epsilons: from there on the
+    // fine points decide where ICP settles.
+    constexpr double kCoarseFactor = 10;
+    bool fine = coarse.size() == used.size();
     // Each pass evaluates the current transform, so the reported RMS is that of the result.
     for (bool small_step = false;;) {
-        const Pairs pairs = correspond(used, target, transform, params.max_correspondence_distance);
+        const Pairs pairs = correspond(fine ? used : coarse, target, transform, params.max_correspondence_distance);
+        if (!fine && (small_step || pairs.count < 3 || result.iterations == params.max_iterations)) {
+            fine = true;
+            small_step = false;
+            continue;
+        }
         result.transform = transform.cast<float>();
         result.correspondences = pairs.count;
         result.rms = pairs.count == 0 ? std::numeric_limits<float>::quiet_NaN()
                                       : static_cast<float>(std::sqrt(pairs.squared_error / pairs.count));
         result.converged = small_step;
-        if (small_step || result.iterations == params.max_iterations || pairs.count < 3) break;
+        if (fine && (small_step || result.iterations == params.max_iterations || pairs.count < 3)) break;
         const Eigen::Matrix4d motion = rigid_fit(pairs);
         transform = motion * transform;
         ++result.iterations;
-        small_step = motion.topRightCorner<3, 1>().norm() < params.translation_epsilon &&
-                     rotation_angle_deg(motion.topLeftCorner<3, 3>()) < params.rotation_epsilon_deg;
+        const double scale = fine ? 1 : kCoarseFactor;
+        small_step = motion.topRightCorner<3, 1>().norm() < scale * params.translation_epsilon &&
+                     rotation_angle_deg(motion.topLeftCorner<3, 3>()) < scale * params.rotation_epsilon_deg;
     }
     return result;
 }

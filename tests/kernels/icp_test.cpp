@@ -66,9 +66,25 @@ TEST_F(MilkCarton, IdentityIsAFixedPoint) {
     const PointIndex index(target);
     const IcpResult result = align_icp(target, index);
     EXPECT_TRUE(result.converged);
-    EXPECT_EQ(result.iterations, 1u);  // one update of (almost) nothing, then the check
+    EXPECT_EQ(result.iterations, 2u);  // a coarse and a fine update of (almost) nothing
     EXPECT_TRUE(result.transform.isApprox(Eigen::Matrix4f::Identity(), 1e-5f));
     EXPECT_LT(result.rms, 1e-5f);
+}
+
+TEST_F(MilkCarton, TheCoarsePhaseEndsWhereFineOnlyIcpEnds) {
+    const Eigen::Matrix4f moved = rigid({0.1f, 0.2f, 1.0f}, 8.0, {0.02f, -0.01f, 0.01f});
+    const Points source = transformed(target, moved);
+    const PointIndex index(target);
+    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
+    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const IcpResult two_phase = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f});
+    const IcpResult fine_only = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f,
+                                                                   .coarse_source_points = 1000});
+    ASSERT_TRUE(two_phase.converged && fine_only.converged);
+    EXPECT_LT(rotation_error_deg(two_phase.transform, fine_only.transform), 0.02);
+    EXPECT_LT((two_phase.transform.topRightCorner<3, 1>() - fine_only.transform.topRightCorner<3, 1>()).norm(), 2e-4f);
+    EXPECT_EQ(two_phase.source_points_used, fine_only.source_points_used);
+    EXPECT_NEAR(two_phase.rms, fine_only.rms, 1e-4f);
 }
 
 TEST_F(MilkCarton, NoCorrespondencesLeavesTheInitialTransform) {
@@ -103,6 +119,7 @@ TEST(AlignIcp, RejectsBadParameters) {
     EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.translation_epsilon = -1}),
                  std::invalid_argument);
     EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.max_source_points = 2}), std::invalid_argument);
+    EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.coarse_source_points = 2}), std::invalid_argument);
     Eigen::Matrix4f scaled = Eigen::Matrix4f::Identity() * 2.0f;
     scaled(3, 3) = 1;
     EXPECT_THROW(align_icp(points, index, scaled), std::invalid_argument);

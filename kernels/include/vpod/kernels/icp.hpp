@@ -63,6 +63,11 @@ struct IcpParams {
     /// 1,000 points fix six degrees of freedom far beyond the scan's centimetre noise and keep
     /// a 10k-point model within a few milliseconds.
     std::uint32_t max_source_points = 1000;
+    /// Coarse to fine: the first iterations use at most this many of those points (again a
+    /// fixed stride), until an update moves less than 10 x the epsilons; the rest run on all
+    /// of them to convergence. Most iterations close the initial gap, which a quarter of the
+    /// points close as well. >= max_source_points turns the coarse phase off; must be >= 3.
+    std::uint32_t coarse_source_points = 250;
 };
 
 struct IcpResult {
@@ -81,7 +86,8 @@ struct IcpResult {
 
 /// Aligns `source` (finite columns; NaN columns skipped) onto the indexed target, starting
 /// from `initial` (e.g. the centroid translation). Throws std::invalid_argument for a
-/// non-positive or non-finite correspondence distance or epsilon, max_source_points < 3, or a
+/// non-positive or non-finite correspondence distance or epsilon, max_source_points or coarse_source_points
+/// < 3, or a
 /// non-finite or non-rigid `initial` (last row not 0 0 0 1).
 IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial = Eigen::Matrix4f::Identity(),
                     const IcpParams& params = {});
