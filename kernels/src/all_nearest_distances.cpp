@@ -1,6 +1,6 @@
 #include "all_nearest_distances.hpp"
 
-#include "radix_sort.hpp"
+#include "cell_grid.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -26,28 +26,8 @@ constexpr std::size_t kMinPointsPerNeighbor = 8;
 // more candidates than needed. Measured on office1 and the synthetic office scan.
 constexpr std::size_t kSampleSize = 256;
 constexpr double kCellQuantile = 0.6;
-constexpr std::uint64_t kMaxCellsPerAxis = std::uint64_t{1} << 20;
 constexpr std::size_t kCellGrain = 32;
 constexpr float kInfinity = std::numeric_limits<float>::infinity();
-
-/// The indexed points sorted by the cell they fall in, with the cells' sorted keys and start
-/// positions; key = x + dims[0] * (y + dims[1] * z) in cell coordinates.
-struct CellGrid {
-    float edge = 0;
-    Eigen::Array3f origin;
-    std::array<std::uint64_t, 3> dims{};
-    std::vector<float> x, y, z;
-    std::vector<std::uint32_t> ids;
-    std::vector<std::uint64_t> cell_keys;
-    std::vector<std::size_t> cell_starts;  // one more than cell_keys: the end of the last cell
-
-    std::array<std::uint64_t, 3> coordinates(std::uint64_t key) const {
-        return {key % dims[0], key / dims[0] % dims[1], key / dims[0] / dims[1]};
-    }
-    std::uint64_t key(std::uint64_t cx, std::uint64_t cy, std::uint64_t cz) const {
-        return cx + dims[0] * (cy + dims[1] * cz);
-    }
-};
 
 float cell_edge(const Points& points, const PointKdTree& tree, std::size_t k) {
     const std::vector<std::uint32_t>& ids = tree.indexed();
@@ -66,55 +46,8 @@ float cell_edge(const Points& points, const PointKdTree& tree, std::size_t k) {
 
 /// The grid, or nothing when a cloud is too small, degenerate or too wide for it.
 std::optional<CellGrid> make_cell_grid(const Points& points, const PointKdTree& tree, std::size_t k) {
-    const std::vector<std::uint32_t>& ids = tree.indexed();
-    const std::size_t n = ids.size();
-    if (n < kMinPointsPerNeighbor * k) return std::nullopt;
-    CellGrid grid;
-    grid.edge = cell_edge(points, tree, k);
-    if (!(grid.edge > 0.0f)) return std::nullopt;
-    Eigen::Array3f min = Eigen::Array3f::Constant(kInfinity), max = -min;
-    for (const std::uint32_t i : ids) {
-        min = min.min(points.col(i).array());
-        max = max.max(points.col(i).array());
-    }
-    const float inverse_edge = 1.0f / grid.edge;
-    std::uint64_t cells = 1;
-    for (int a = 0; a < 3; ++a) {
-        const float span = (max[a] - min[a]) * inverse_edge;
-        if (!(span < static_cast<float>(kMaxCellsPerAxis))) return std::nullopt;
-        grid.dims[a] = static_cast<std::uint64_t>(span) + 1;
-        cells *= grid.dims[a];
-    }
-    grid.origin = min;
-
-    std::unique_ptr<WideKeyIndex[]> items(new WideKeyIndex[n]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t position = r.begin(); position != r.end(); ++position) {
-            const Eigen::Array3f cell = (points.col(ids[position]).array() - min) * inverse_edge;
-            std::array<std::uint64_t, 3> c{};
-            for (int a = 0; a < 3; ++a) c[a] = std::min(static_cast<std::uint64_t>(cell[a]), grid.dims[a] - 1);
-            items[position] = WideKeyIndex::make(grid.key(c[0], c[1], c[2]), static_cast<std::uint32_t>(position));
-        }
-    });
-    radix_sort(items, n, static_cast<int>(std::bit_width(cells - 1)));
-
-    grid.x.resize(n);
-    grid.y.resize(n);
-    grid.z.resize(n);
-    grid.ids.resize(n);
-    for (std::size_t s = 0; s < n; ++s) {
-        const std::uint32_t id = ids[items[s].index()];
-        grid.x[s] = points(0, id);
-        grid.y[s] = points(1, id);
-        grid.z[s] = points(2, id);
-        grid.ids[s] = id;
-        if (s == 0 || items[s].key() != items[s - 1].key()) {
-            grid.cell_keys.push_back(items[s].key());
-            grid.cell_starts.push_back(s);
-        }
-    }
-    grid.cell_starts.push_back(n);
-    return grid;
+    if (tree.size() < kMinPointsPerNeighbor * k) return std::nullopt;
+    return build_cell_grid(points, tree.indexed(), cell_edge(points, tree, k));
 }
 
 /// The points of the cells within `radius` cells of `cell` (a (2 radius + 1)^3 block), in SoA
@@ -130,22 +63,12 @@ struct Block {
         x.clear();
         y.clear();
         z.clear();
-        std::array<std::uint64_t, 3> low{}, high{};
-        for (int a = 0; a < 3; ++a) {
-            low[a] = cell[a] >= radius ? cell[a] - radius : 0;
-            high[a] = std::min(cell[a] + radius, grid.dims[a] - 1);
-        }
-        for (std::uint64_t cz = low[2]; cz <= high[2]; ++cz)
-            for (std::uint64_t cy = low[1]; cy <= high[1]; ++cy) {
-                // The row's cells low..high in x are consecutive keys, so their points are one run.
-                const auto first = std::lower_bound(grid.cell_keys.begin(), grid.cell_keys.end(), grid.key(low[0], cy, cz));
-                const auto last = std::upper_bound(first, grid.cell_keys.end(), grid.key(high[0], cy, cz));
-                const auto begin = static_cast<std::ptrdiff_t>(grid.cell_starts[static_cast<std::size_t>(first - grid.cell_keys.begin())]);
-                const auto end = static_cast<std::ptrdiff_t>(grid.cell_starts[static_cast<std::size_t>(last - grid.cell_keys.begin())]);
-                x.insert(x.end(), grid.x.begin() + begin, grid.x.begin() + end);
-                y.insert(y.end(), grid.y.begin() + begin, grid.y.begin() + end);
-                z.insert(z.end(), grid.z.begin() + begin, grid.z.begin() + end);
-            }
+        grid.for_each_run(cell, radius, [&](std::size_t begin, std::size_t end) {
+            const auto first = static_cast<std::ptrdiff_t>(begin), last = static_cast<std::ptrdiff_t>(end);
+            x.insert(x.end(), grid.x.begin() + first, grid.x.begin() + last);
+            y.insert(y.end(), grid.y.begin() + first, grid.y.begin() + last);
+            z.insert(z.end(), grid.z.begin() + first, grid.z.begin() + last);
+        });
         const std::size_t padded = (x.size() + 3) / 4 * 4;
         x.resize(padded, std::numeric_limits<float>::quiet_NaN());
         y.resize(padded, std::numeric_limits<float>::quiet_NaN());

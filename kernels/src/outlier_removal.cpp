@@ -1,6 +1,7 @@
 #include "vpod/kernels/outlier_removal.hpp"
 
 #include "all_nearest_distances.hpp"
+#include "cell_grid.hpp"
 #include "point_kd_tree.hpp"
 
 #include <tbb/blocked_range.h>
@@ -9,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <utility>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -17,6 +20,7 @@ namespace vpod {
 namespace {
 
 constexpr std::size_t kGrain = 1024;
+constexpr std::size_t kCellGrain = 32;
 
 /// Every column whose flag is set, in ascending order.
 Indices flagged(const std::vector<std::uint8_t>& flags) {
@@ -82,22 +86,57 @@ Indices radius_outlier_removal(const Points& points, const RadiusOutlierParams& 
         throw std::invalid_argument("radius_outlier_removal: radius must be positive and finite, got " +
                                     std::to_string(params.radius));
     const std::size_t n = static_cast<std::size_t>(points.cols());
-    const detail::PointKdTree tree(points);
+    std::vector<std::uint32_t> ids;
+    float magnitude = 0;
+    for (std::size_t i = 0; i < n; ++i)
+        if (is_valid(points, i)) {
+            ids.push_back(static_cast<std::uint32_t>(i));
+            magnitude = std::max(magnitude, points.col(static_cast<Eigen::Index>(i)).cwiseAbs().maxCoeff());
+        }
     // PCL's radius search squares the radius in double and compares float distances strictly.
     const double radius = params.radius;
     const float squared_radius = static_cast<float>(radius * radius);
-    // "At least min_neighbors others strictly inside r" is "the (min_neighbors + 1)-th nearest,
-    // counting the point itself, is strictly inside r": a k-NN query instead of a full radius
-    // list, which on dense surfaces is far longer.
-    const std::size_t k = params.min_neighbors + std::size_t{1};
+    // "At least min_neighbors others strictly inside r" is "at least min_neighbors + 1 points
+    // inside r, the point itself included": the count stops there, which on dense surfaces is
+    // after a handful of the candidates.
+    const std::size_t needed = params.min_neighbors + std::size_t{1};
     std::vector<std::uint8_t> kept(n, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
-        detail::SearchScratch scratch;
-        std::vector<detail::Neighbor> neighbors;
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            if (!is_valid(points, i)) continue;
-            tree.nearest(points.col(static_cast<Eigen::Index>(i)), k, neighbors, scratch);
-            kept[i] = neighbors.size() == k && neighbors.back().squared_distance < squared_radius ? 1 : 0;
+    // Cells a little wider than r, so that whatever the rounding of the cell assignment, every
+    // point within r of a point lies in the 3 x 3 x 3 block of cells around its own.
+    const std::optional<detail::CellGrid> grid =
+        detail::build_cell_grid(points, ids, params.radius * 1.01f + 1e-5f * magnitude);
+    if (!grid) {
+        // Too wide a cloud for cells of r: one k-nearest query per point (the k-th inside r).
+        const detail::PointKdTree tree(points);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+            detail::SearchScratch scratch;
+            std::vector<detail::Neighbor> neighbors;
+            for (std::size_t j = r.begin(); j != r.end(); ++j) {
+                tree.nearest(points.col(ids[j]), needed, neighbors, scratch);
+                kept[ids[j]] = neighbors.size() == needed && neighbors.back().squared_distance < squared_radius ? 1 : 0;
+            }
+        });
+        return flagged(kept);
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid->cell_keys.size(), kCellGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::vector<std::pair<std::size_t, std::size_t>> runs;
+        for (std::size_t c = r.begin(); c != r.end(); ++c) {
+            runs.clear();
+            grid->for_each_run(grid->coordinates(grid->cell_keys[c]), 1,
+                               [&](std::size_t begin, std::size_t end) { runs.emplace_back(begin, end); });
+            for (std::size_t s = grid->cell_starts[c]; s != grid->cell_starts[c + 1]; ++s) {
+                const float qx = grid->x[s], qy = grid->y[s], qz = grid->z[s];
+                std::size_t inside = 0;
+                for (const auto& [begin, end] : runs) {
+                    for (std::size_t j = begin; j != end && inside < needed; ++j) {
+                        // Summed as the k-d tree sums: ((dx² + dy²) + dz²) in float.
+                        const float dx = qx - grid->x[j], dy = qy - grid->y[j], dz = qz - grid->z[j];
+                        inside += dx * dx + dy * dy + dz * dz < squared_radius ? 1 : 0;
+                    }
+                    if (inside >= needed) break;
+                }
+                kept[grid->ids[s]] = inside >= needed ? 1 : 0;
+            }
         }
     });
     return flagged(kept);

@@ -136,6 +136,40 @@ TEST(RadiusOutlierRemoval, NeighboursExactlyAtTheRadiusDoNotCount) {
     EXPECT_EQ(radius_outlier_removal(points, {.radius = 0.1f, .min_neighbors = 0}).size(), 5u);
 }
 
+/// radius_outlier_removal by definition: every pair compared, as floats.
+Indices radius_outliers_brute_force(const Points& points, float radius, std::uint32_t min_neighbors) {
+    const auto squared_radius = static_cast<float>(static_cast<double>(radius) * radius);
+    Indices kept;
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+        if (!points.col(i).allFinite()) continue;
+        std::uint32_t others = 0;
+        for (Eigen::Index j = 0; j < points.cols(); ++j)
+            others += j != i && points.col(j).allFinite() && (points.col(i) - points.col(j)).squaredNorm() < squared_radius;
+        if (others >= min_neighbors) kept.push_back(static_cast<std::uint32_t>(i));
+    }
+    return kept;
+}
+
+TEST(RadiusOutlierRemoval, AgreesWithTheDefinitionOnDenseSparseAndWideClouds) {
+    // Clumps of every density, some NaN; then the same clumps 100 km apart, too wide a cloud for
+    // cells of r (the k-d tree path).
+    std::mt19937 random(11);
+    std::normal_distribution<float> spread(0.0f, 0.04f);
+    Points points(3, 3000);
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+        const float clump = static_cast<float>(i % 6);
+        points.col(i) = Eigen::Vector3f(clump + spread(random) * (1 + clump), spread(random), spread(random));
+        if (i % 97 == 0) points(1, i) = kNaN;
+    }
+    for (const std::uint32_t neighbors : {1u, 4u, 30u})
+        EXPECT_EQ(radius_outlier_removal(points, {.radius = 0.03f, .min_neighbors = neighbors}),
+                  radius_outliers_brute_force(points, 0.03f, neighbors)) << neighbors;
+    Points wide = points;
+    for (Eigen::Index i = 0; i < wide.cols(); ++i) wide(0, i) += 100000.0f * static_cast<float>(i % 2);
+    EXPECT_EQ(radius_outlier_removal(wide, {.radius = 0.01f, .min_neighbors = 2}),
+              radius_outliers_brute_force(wide, 0.01f, 2));
+}
+
 TEST(RadiusOutlierRemoval, DegenerateCloudsAndParameters) {
     EXPECT_TRUE(radius_outlier_removal(Points(3, 0)).empty());
     EXPECT_TRUE(radius_outlier_removal(Points::Constant(3, 4, kNaN)).empty());

@@ -45,20 +45,29 @@ struct DetectorConfig {
     /// stand for furniture whose lower part is hidden (a chair pushed under a table, a table
     /// behind a chair shows only its top), and the floor offset check below still holds the
     /// verified model to the floor.
+    ///
+    /// Strays are removed by the radius filter (at least 2 other points within 5 cm), not the
+    /// statistical one: the paper asks for points "not near any surface", which is the radius
+    /// test's definition; on data/office30 it verifies as many pieces (14 vs 13 of 120, no
+    /// false positives either way) and costs a tenth (32 vs 300 ms on office_05's 165k points,
+    /// one core), where the statistical filter was over half of a whole detect.
     SegmentationConfig segmentation = [] {
         SegmentationConfig config;
+        config.statistical_outliers.reset();
+        config.radius_outliers = RadiusOutlierParams{0.05f, 2};
         config.prefilter.max_bottom_above_floor = 0.75f;
         return config;
     }();
     /// Candidates per cluster: the k nearest VFHs, those farther than max_vfh_distance dropped.
     std::size_t top_k = 8;
     float max_vfh_distance = std::numeric_limits<float>::infinity();
-    /// ICP from the centroid alignment. 400 source points (IcpParams: 1,000): ICP was 94 % of
-    /// the verification time of an office scan, and the 12 of 129 verified pieces of office30
-    /// stay verified.
+    /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
+    /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
+    /// verified pieces are the same as with 1,000 points.
     IcpParams icp = [] {
         IcpParams params;
         params.max_source_points = 400;
+        params.coarse_source_points = 100;
         return params;
     }();
     /// A candidate whose ICP rotation tips the model's up axis further than this is rejected
