@@ -4,7 +4,8 @@ include(GoogleTest)
 file(GLOB vpod_test_sources CONFIGURE_DEPENDS io/*.cpp kernels/*.cpp engine/*.cpp scanner/*.cpp tools/*.cpp)
 add_executable(vpod_tests ${vpod_test_sources})
 vpod_target_defaults(vpod_tests)
-target_link_libraries(vpod_tests PRIVATE vpod::engine vpod::scanner liblzf::liblzf nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(vpod_tests PRIVATE vpod::engine vpod::scanner vpod_cli_support liblzf::liblzf nlohmann_json::nlohmann_json
+  GTest::gtest_main)
 # Internal pieces with a test of their own (the LZF decoder against liblzf).
 target_include_directories(vpod_tests PRIVATE ${PROJECT_SOURCE_DIR}/io/src)
 target_compile_definitions(vpod_tests PRIVATE

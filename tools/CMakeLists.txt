@@ -11,9 +11,21 @@ add_executable(vpod
   vpod/acquire_command.cpp
   vpod/db_command.cpp
   vpod/detect_command.cpp
+  vpod/eval_command.cpp
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine vpod::scanner CLI11::CLI11 nlohmann_json::nlohmann_json)
 # `vpod db build --default` reads the reference objects from the source tree unless --reference.
 target_compile_definitions(vpod PRIVATE VPOD_REFERENCE_DIR="${VPOD_DATA_DIR}/reference")
 install(TARGETS vpod)
+
+# The vpod program's pieces that have tests (and a fuzzer) of their own: batch runs over many
+# files, the evaluation's results lines and the ROC figure. Cairo draws the figure (SVG and PNG
+# from one drawing).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_library(vpod_cli_support STATIC vpod/batch.cpp vpod/eval_record.cpp vpod/roc_plot.cpp)
+vpod_target_defaults(vpod_cli_support)
+target_include_directories(vpod_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vpod_cli_support PUBLIC vpod::engine nlohmann_json::nlohmann_json PRIVATE TBB::tbb PkgConfig::CAIRO)
+target_link_libraries(vpod PRIVATE vpod_cli_support)

@@ -14,15 +14,7 @@ vpod="$root/build/tools/vpod"
 out="$root/build/demo"
 mkdir -p "$out"
 
-# The database takes 224 scans to acquire: reuse it only while the program and the reference
-# objects that made it are unchanged (a stale database would still load, and mislead).
-stamp=$(cat "$vpod" "$root"/data/reference/*.json | sha256sum | cut -c1-16)
-db="$out/default-$stamp.vpod"
-if "$vpod" db info "$db" > /dev/null 2>&1; then
-  echo "model database: $db (cached)"
-else
-  "$vpod" db build --default --out "$db"
-fi
+db=$(bash "$root/tools/default-db.sh" "$vpod" "$out")
 
 name=$(basename "$scene" .json)
 "$vpod" scan "$scene" --out "$out/$name.pcd"

@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libtbb-dev libembree-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liblzf-dev libtinyobjloader-dev nlohmann-json3-dev libcli11-dev
+  libcairo2-dev fonts-dejavu-core
   clang-14 libclang-rt-14-dev
   libpcl-dev libopenmpi-dev
 )

@@ -30,7 +30,9 @@ constexpr std::uint32_t kSectionCount = 7;
 constexpr std::array<std::string_view, kSectionCount + 1> kSectionNames{
     "", "meta", "full models", "points", "entries", "point masks", "vfh", "vfh group sums"};
 
-constexpr std::size_t kFullRecordBytes = 32;   // u32 class, 3 f32 viewpoint, u64 offset, u64 count
+// u32 class, 3 f32 viewpoint, u64 offset, u64 count, u32 has object pose, 12 f32 object pose
+// (3 x 4 row-major; zero when it has none)
+constexpr std::size_t kFullRecordBytes = 84;
 constexpr std::size_t kEntryRecordBytes = 48;  // u32 class, u32 full, u8 kind + 3 zero, 5 f32, u64 x2
 
 std::uint64_t fnv1a(std::span<const std::byte> bytes) {
@@ -80,8 +82,12 @@ std::string meta_section(const ModelDatabase& db) {
 void check_consistent(const ModelDatabase& db) {
     auto fail = [](const std::string& problem) { throw std::invalid_argument("encode_database: " + problem); };
     if (db.vfh.rows() != db.entries.size() || db.vfh.dimension() != kVfhBins) fail("VFH rows do not match the entries");
-    for (const FullModel& full : db.full_models)
+    for (const FullModel& full : db.full_models) {
         if (full.class_id >= db.classes.size()) fail("a full model's class is out of range");
+        if (full.object_pose && (!full.object_pose->matrix().allFinite() ||
+                                 !full.object_pose->linear().isUnitary(1e-3f) || full.object_pose->linear().determinant() < 0))
+            fail("a full model's object pose is not a rigid transform");
+    }
     for (const ModelEntry& e : db.entries) {
         if (e.full_model >= db.full_models.size() || e.class_id >= db.classes.size() ||
             static_cast<std::size_t>(e.kind) >= kCutKinds)
@@ -177,7 +183,7 @@ Layout parse_layout(std::span<const std::byte> image, const std::filesystem::pat
     if (file_size < image.size())
         fail(std::to_string(image.size()) + " bytes, the header says " + std::to_string(file_size) + " (trailing data)");
     if (section_count != kSectionCount)
-        fail(std::to_string(section_count) + " sections, version 1 has " + std::to_string(kSectionCount));
+        fail(std::to_string(section_count) + " sections, version " + std::to_string(kDatabaseFormatVersion) + " has " + std::to_string(kSectionCount));
     const std::size_t table_end = kHeaderBytes + kSectionCount * kTableEntryBytes;
     if (table_end > image.size()) fail("truncated in the section table");
     const std::span<const std::byte> table_bytes = image.subspan(kHeaderBytes, table_end - kHeaderBytes);
@@ -258,6 +264,11 @@ std::string encode_database(const ModelDatabase& db) {
         put_vector(out, full.viewpoint);
         put(out, point_offset);
         put(out, static_cast<std::uint64_t>(full.points.cols()));
+        put(out, static_cast<std::uint32_t>(full.object_pose.has_value()));
+        Eigen::Matrix<float, 3, 4> pose = Eigen::Matrix<float, 3, 4>::Zero();
+        if (full.object_pose) pose = full.object_pose->affine();
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) put(out, pose(r, c));
         point_offset += static_cast<std::uint64_t>(full.points.cols());
         sections[kPoints].append(reinterpret_cast<const char*>(full.points.data()),
                                  static_cast<std::size_t>(full.points.size()) * sizeof(float));
@@ -351,6 +362,19 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
         model.viewpoint = full.get_vector();
         const auto offset = full.get<std::uint64_t>();
         const auto count = full.get<std::uint64_t>();
+        const auto has_pose = full.get<std::uint32_t>();
+        Eigen::Matrix<float, 3, 4> pose;
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) pose(r, c) = full.get_finite();
+        if (has_pose > 1) full.fail("an object pose flag is neither 0 nor 1");
+        if (has_pose == 0 && !pose.isZero(0)) full.fail("a missing object pose has non-zero bytes");
+        if (has_pose == 1) {
+            const Eigen::Matrix3f rotation = pose.leftCols<3>();
+            if (!(rotation.transpose() * rotation).isIdentity(1e-3f) || rotation.determinant() < 0)
+                full.fail("an object pose is not a rigid transform");
+            model.object_pose = Eigen::Isometry3f::Identity();
+            model.object_pose->affine() = pose;
+        }
         if (model.class_id >= db.classes.size()) full.fail("a class id is out of range");
         if (offset > point_total || count > point_total - offset) full.fail("a point range lies outside the points");
         model.points.resize(3, static_cast<Eigen::Index>(count));

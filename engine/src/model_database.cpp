@@ -83,6 +83,7 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
             database.classes.begin());
         full.name = view.name;
         full.viewpoint = view.viewpoint;
+        full.object_pose = view.object_pose;
         full.points = model_points(view.points, config);
         if (static_cast<std::size_t>(full.points.cols()) < config.min_points)
             throw std::invalid_argument(what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +

@@ -1,6 +1,8 @@
 #include "vpod/engine/database_file.hpp"
 
 #include "../support/box_surface.hpp"
+#include "../support/run_vpod.hpp"
+#include "../support/scratch_dir.hpp"
 
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
@@ -8,9 +10,6 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +17,7 @@
 #include <new>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -29,7 +29,8 @@ using test::box_surface;
 const ModelDatabase& small_database() {
     static const ModelDatabase db = [] {
         const std::vector<ModelView> views{
-            {"table", "table_a", box_surface({0, -0.6f, 0}, {0.6f, 1.2f, 0.75f}), {-3, 0, 1.5f}},
+            {"table", "table_a", box_surface({0, -0.6f, 0}, {0.6f, 1.2f, 0.75f}), {-3, 0, 1.5f},
+             Eigen::Translation3f(0.3f, 0, 0) * Eigen::AngleAxisf(0.5f, Eigen::Vector3f::UnitZ())},
             {"chair", "chair_a", box_surface({0, -0.2f, 0}, {0.45f, 0.45f, 0.9f}), {-2, 0.4f, 1.5f}}};
         return build_model_database(views);
     }();
@@ -69,7 +70,14 @@ TEST(DatabaseFile, RoundTripsBitForBit) {
         EXPECT_EQ(back.full_models[f].class_id, db.full_models[f].class_id);
         EXPECT_EQ(back.full_models[f].viewpoint, db.full_models[f].viewpoint);
         EXPECT_EQ(back.full_models[f].points, db.full_models[f].points);
+        ASSERT_EQ(back.full_models[f].object_pose.has_value(), db.full_models[f].object_pose.has_value());
+        if (db.full_models[f].object_pose) {
+            EXPECT_EQ(back.full_models[f].object_pose->matrix(), db.full_models[f].object_pose->matrix());
+        }
     }
+    EXPECT_TRUE(db.full_models[0].object_pose.has_value());  // table_a's, kept in view order
+    EXPECT_FALSE(db.full_models[1].object_pose.has_value());
+
     ASSERT_EQ(back.entries.size(), db.entries.size());
     for (std::size_t i = 0; i < db.entries.size(); ++i) {
         const ModelEntry &a = back.entries[i], &b = db.entries[i];
@@ -93,6 +101,12 @@ TEST(DatabaseFile, RoundTripsBitForBit) {
     EXPECT_EQ(encode_database(load_database(path)), file);
     std::filesystem::remove(path);
     EXPECT_THROW(load_database(path), IoError);
+}
+
+TEST(DatabaseFile, RefusesToEncodeANonRigidObjectPose) {
+    ModelDatabase db = small_database();
+    db.full_models[0].object_pose->linear() *= 2.0f;
+    EXPECT_THROW(encode_database(db), std::invalid_argument);
 }
 
 TEST(DatabaseFile, RefusesTruncatedFiles) {
@@ -134,8 +148,8 @@ TEST(DatabaseFile, RefusesACorruptedByteInEverySection) {
 
 TEST(DatabaseFile, RefusesOtherVersionsAndOtherFiles) {
     std::string file = encode_database(small_database());
-    file[8] = 2;
-    EXPECT_NE(refusal(file).find("format version 2, this build reads version 1"), std::string::npos) << refusal(file);
+    file[8] = 1;
+    EXPECT_NE(refusal(file).find("format version 1, this build reads version 2"), std::string::npos) << refusal(file);
     EXPECT_NE(refusal(std::string(200, 'x')).find("not a vpod database"), std::string::npos);
     EXPECT_NE(refusal("# .PCD v0.7 - Point Cloud Data file format\n" + std::string(100, ' ')).find("bad magic"),
               std::string::npos);
@@ -183,30 +197,15 @@ TEST(DatabaseFile, VfhMatrixIsSearchableInPlace) {
 
 // ---- the command line ----
 
-std::string slurp(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
+using vpod::test::slurp;
 
-class DbCommand : public ::testing::Test {
+class DbCommand : public vpod::test::ScratchDirTest {
 protected:
-    void SetUp() override {
-        dir_ = std::filesystem::temp_directory_path() /
-               ("vpod_db_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-        std::filesystem::remove_all(dir_);
-        std::filesystem::create_directories(dir_);
-    }
-    void TearDown() override { std::filesystem::remove_all(dir_); }
-
     int run(const std::string& arguments, std::string* out = nullptr, std::string* err = nullptr) const {
-        const std::string command = std::string(VPOD_EXE) + " " + arguments + " > " + (dir_ / "out.txt").string() +
-                                    " 2> " + (dir_ / "err.txt").string();
-        const int raw = std::system(command.c_str());
-        if (out) *out = slurp(dir_ / "out.txt");
-        if (err) *err = slurp(dir_ / "err.txt");
-        return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        const vpod::test::RunResult result = vpod::test::run_vpod(arguments, dir_);
+        if (out) *out = result.out;
+        if (err) *err = result.err;
+        return result.status;
     }
 
     /// A models folder as `vpod acquire` writes it: PCDs with VIEWPOINT, listed in manifest.json.
@@ -229,7 +228,6 @@ protected:
         std::ofstream(folder / "manifest.json") << nlohmann::json{{"object", name}, {"class", object_class}, {"scans", scans}};
     }
 
-    std::filesystem::path dir_;
 };
 
 TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
@@ -244,7 +242,7 @@ TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
     const nlohmann::json info = nlohmann::json::parse(out);
     EXPECT_EQ(info["full_models"], 3);
     EXPECT_EQ(info["bytes"], std::filesystem::file_size(db));
-    EXPECT_EQ(info["format_version"], 1);
+    EXPECT_EQ(info["format_version"], 2);
     ASSERT_EQ(info["classes"].size(), 2u);
     EXPECT_EQ(info["classes"][0]["class"], "chair");
     EXPECT_EQ(info["classes"][0]["full"], 2);

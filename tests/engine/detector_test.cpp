@@ -1,6 +1,7 @@
 #include "vpod/engine/detector.hpp"
 
-#include "vpod/scanner/acquire.hpp"
+#include "../support/chair_scenes.hpp"
+
 #include "vpod/scanner/furniture.hpp"
 #include "vpod/scanner/mesh_ops.hpp"
 #include "vpod/scanner/scanner.hpp"
@@ -12,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -23,68 +23,12 @@ namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
-scanner::SceneObject reference_chair() {
-    // data/reference/chair.json: the chair the default database is built from.
-    scanner::SceneObject chair;
-    chair.source = scanner::BuiltinSource{"four_leg_chair", {}};
-    chair.object_class = scanner::ObjectClass::chair;
-    return chair;
-}
-
-/// A chairs-only database (a one-class database, itself a case of the issue) from 2 of the
-/// paper's distances x 16 rotations of the reference chair, with each model's object pose.
-struct ChairModels {
-    ModelDatabase database;
-    std::map<std::string, Eigen::Isometry3f> object_pose;  ///< full model name -> object frame to model frame
-};
-
-const ChairModels& chair_models() {
-    static const ChairModels models = [] {
-        ChairModels built;
-        scanner::AcquireConfig config;
-        config.distances_m = {1.66, 2.59};
-        const TriangleMesh mesh = scanner::object_mesh(reference_chair(), "reference_chair", "");
-        std::vector<ModelView> views;
-        for (const scanner::AcquiredView& view : scanner::acquire(mesh, config)) {
-            const std::string name = "chair_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index);
-            views.push_back({"chair", name, view.cloud.points, view.cloud.viewpoint.origin.cast<float>()});
-            built.object_pose[name] = scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg);
-        }
-        built.database = build_model_database(views);
-        return built;
-    }();
-    return models;
-}
-
-const Detector& chair_detector() {
-    static const Detector detector(chair_models().database);
-    return detector;
-}
-
-struct SceneScan {
-    scanner::Scan scan;
-    Eigen::Isometry3f sensor_pose = Eigen::Isometry3f::Identity();
-};
-
-SceneScan scan_scene(std::vector<scanner::SceneObject> objects) {
-    scanner::Scene scene;
-    scene.objects = std::move(objects);
-    const std::vector<scanner::LabeledMesh> world = scanner::build_world(scene, "detector_test.json");
-    SceneScan result{scanner::scan(scanner::ScanWorld(world, scene.floor), scene.sensor), {}};
-    const Viewpoint viewpoint = scanner::sensor_viewpoint(scene.sensor);
-    result.sensor_pose = Eigen::Translation3f(viewpoint.origin.cast<float>()) * viewpoint.orientation.cast<float>();
-    return result;
-}
-
-/// The detection whose points are mostly of scene object `label`, or nullptr.
-const Detection* detection_of(const DetectionResult& result, const scanner::Scan& scan, std::uint32_t label) {
-    for (const Detection& detection : result.detections) {
-        std::size_t hits = 0;
-        for (std::uint32_t i : detection.points) hits += scan.cloud.label[i] == label;
-        if (2 * hits > detection.points.size()) return &detection;
-    }
-    return nullptr;
-}
+using test::chair_database;
+using test::chair_detector;
+using test::detection_of;
+using test::reference_chair;
+using test::scan_scene;
+using test::SceneScan;
 
 const SceneScan& lone_chair_scan() {
     static const SceneScan scan = [] {
@@ -113,8 +57,9 @@ TEST(Detector, FindsALoneChairWithItsPose) {
     EXPECT_LT(best->tilt_deg, 5.0);
 
     // Object frame -> model frame -> world, against the truth.
-    const std::string& name = chair_detector().database().full_models[best->full_model].name;
-    const Eigen::Matrix4f object_to_world = best->pose * chair_models().object_pose.at(name).matrix();
+    const std::optional<Eigen::Isometry3f>& object_pose = chair_detector().database().full_models[best->full_model].object_pose;
+    ASSERT_TRUE(object_pose.has_value());
+    const Eigen::Matrix4f object_to_world = best->pose * object_pose->matrix();
     const Eigen::Isometry3f truth = scanner::object_pose({2.2f, 0.6f, 0.0f}, 200);
     EXPECT_LT((object_to_world.topRightCorner<2, 1>() - truth.translation().head<2>()).norm(), 0.05f);
     EXPECT_NEAR(object_to_world(2, 3), 0.0f, 0.03f);
@@ -158,7 +103,7 @@ TEST(Detector, ReportsPrefilteredClustersOnlyWhenAsked) {
     const DetectionResult kept_only = chair_detector().detect(scene.scan.cloud.points, scene.sensor_pose);
     DetectorConfig config = chair_detector().config();
     config.report_prefiltered = true;
-    const DetectionResult all = Detector(chair_models().database, config).detect(scene.scan.cloud.points, scene.sensor_pose);
+    const DetectionResult all = Detector(chair_database(), config).detect(scene.scan.cloud.points, scene.sensor_pose);
 
     ASSERT_EQ(all.detections.size(), all.clusters_found);
     const Detection* wall_cluster = detection_of(all, scene.scan, 2);
@@ -307,13 +252,13 @@ TEST(DetectorBadInput, BadConfigsAndDatabasesAreRefused) {
     EXPECT_THROW(Detector(ModelDatabase{}), std::invalid_argument);
     DetectorConfig config;
     config.top_k = 0;
-    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+    EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
     config = {};
     config.score_radius = 0;
-    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+    EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
     config = {};
     config.min_score = std::numeric_limits<double>::quiet_NaN();
-    EXPECT_THROW(Detector(chair_models().database, config), std::invalid_argument);
+    EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
 }
 
 }  // namespace

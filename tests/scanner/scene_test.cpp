@@ -1,5 +1,7 @@
 #include "vpod/scanner/scene.hpp"
 
+#include "../support/scratch_dir.hpp"
+
 #include "vpod/io/error.hpp"
 
 #include <gtest/gtest.h>
@@ -12,16 +14,8 @@
 namespace vpod::scanner {
 namespace {
 
-class SceneFile : public ::testing::Test {
+class SceneFile : public vpod::test::ScratchDirTest {
 protected:
-    void SetUp() override {
-        dir_ = std::filesystem::temp_directory_path() /
-               ("vpod_scene_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-        std::filesystem::remove_all(dir_);
-        std::filesystem::create_directories(dir_);
-    }
-    void TearDown() override { std::filesystem::remove_all(dir_); }
-
     std::filesystem::path write(const std::string& name, const std::string& text) const {
         std::ofstream(dir_ / name) << text;
         return dir_ / name;
@@ -46,7 +40,6 @@ protected:
         return {};
     }
 
-    std::filesystem::path dir_;
 };
 
 constexpr const char* kSensor = R"("sensor": {"position": [0, 0, 1.5]})";

@@ -1,13 +1,13 @@
 // Runs the vpod program as a user would and checks its output and exit status.
 
+#include "../support/run_vpod.hpp"
+#include "../support/scratch_dir.hpp"
+
 #include "vpod/io/cloud_io.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -17,39 +17,15 @@
 
 namespace {
 
-struct RunResult {
-    int status = -1;
-    std::string out;
-    std::string err;
-};
+using vpod::test::RunResult;
+using vpod::test::slurp;
 
-std::string slurp(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
-class VpodCli : public ::testing::Test {
+class VpodCli : public vpod::test::ScratchDirTest {
 protected:
-    void SetUp() override {
-        dir_ = std::filesystem::temp_directory_path() /
-               ("vpod_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-        std::filesystem::remove_all(dir_);
-        std::filesystem::create_directories(dir_);
-    }
-    void TearDown() override { std::filesystem::remove_all(dir_); }
-
-    RunResult run(const std::string& arguments) const {
-        const std::string command = std::string(VPOD_EXE) + " " + arguments + " > " + (dir_ / "out.txt").string() +
-                                    " 2> " + (dir_ / "err.txt").string();
-        const int raw = std::system(command.c_str());
-        return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir_ / "out.txt"), slurp(dir_ / "err.txt")};
-    }
+    RunResult run(const std::string& arguments) const { return vpod::test::run_vpod(arguments, dir_); }
 
     static std::string data(const std::string& name) { return std::string(VPOD_DATA_DIR) + "/" + name; }
 
-    std::filesystem::path dir_;
 };
 
 TEST_F(VpodCli, InfoReportsAnOrganizedScan) {

@@ -1,11 +1,13 @@
 #pragma once
 // Each subcommand of the vpod program registers itself on the top-level app.
 
+#include "vpod/engine/evaluation.hpp"
 #include "vpod/scanner/scene.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <vector>
 
 namespace vpod::cli {
 
@@ -21,6 +23,11 @@ void add_synth_command(CLI::App& app);
 void add_acquire_command(CLI::App& app);
 void add_db_command(CLI::App& app);
 void add_detect_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+
+/// The objects of a `.gt.json` (label, class, pose, heading symmetry of its type): what
+/// evaluation.hpp scores clusters against. Throws IoError naming the file.
+std::vector<TruthObject> read_truth_objects(const std::filesystem::path& truth_path);
 
 /// `scan.pcd` -> `scan.gt.json`: where a scan's ground truth goes.
 std::filesystem::path ground_truth_path(const std::filesystem::path& cloud);

@@ -23,6 +23,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,6 +57,26 @@ nlohmann::json read_json(const std::filesystem::path& file) {
     }
 }
 
+/// Where `vpod acquire` put the object of one view: from the manifest's sensor position and
+/// heading and the scan's distance_m and rotation_deg; nullopt when any is missing (a manifest
+/// written by hand), which only costs the evaluation its object-level figures.
+std::optional<Eigen::Isometry3f> manifest_object_pose(const nlohmann::json& manifest, const nlohmann::json& scan) {
+    const nlohmann::json sensor = manifest.value("sensor", nlohmann::json::object());
+    const nlohmann::json position = sensor.is_object() ? sensor.value("position", nlohmann::json()) : nlohmann::json();
+    if (!position.is_array() || position.size() != 3 || !scan.value("distance_m", nlohmann::json()).is_number() ||
+        !scan.value("rotation_deg", nlohmann::json()).is_number())
+        return std::nullopt;
+    scanner::SensorModel model;
+    for (int i = 0; i < 3; ++i) {
+        if (!position[static_cast<std::size_t>(i)].is_number()) return std::nullopt;
+        model.position[i] = position[static_cast<std::size_t>(i)].get<float>();
+    }
+    const nlohmann::json yaw = sensor.value("yaw_deg", nlohmann::json(0.0));
+    if (!yaw.is_number()) return std::nullopt;
+    model.yaw_deg = yaw.get<float>();
+    return scanner::acquisition_pose(model, scan["distance_m"].get<double>(), scan["rotation_deg"].get<double>());
+}
+
 /// The views of one `vpod acquire` folder, in manifest order.
 void read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& views) {
     const std::filesystem::path manifest = folder / "manifest.json";
@@ -72,7 +93,7 @@ void read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& 
         if (view_class.empty()) throw IoError(manifest, file + ": no class");
         const PointCloud cloud = read_cloud(folder / file);
         views.push_back({view_class, std::filesystem::path(file).stem().string(), cloud.points,
-                         cloud.viewpoint.origin.cast<float>()});
+                         cloud.viewpoint.origin.cast<float>(), manifest_object_pose(json, scan)});
     }
 }
 
@@ -107,7 +128,8 @@ std::vector<ModelView> default_views(const std::filesystem::path& reference, std
             std::snprintf(suffix, sizeof suffix, "_d%03d_r%04d", static_cast<int>(std::lround(view.distance_m * 100)),
                           static_cast<int>(std::lround(view.rotation_deg * 10)));
             views.push_back({std::string(scanner::class_name(object.object_class)), name + std::string(suffix),
-                             std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>()});
+                             std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>(),
+                             scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
         }
     }
     return views;

@@ -169,8 +169,8 @@ json read_json(const std::string& path) {
     }
 }
 
-/// The table of detections against `vpod scan`'s ground truth: each cluster is the truth
-/// object most of its points came from (the scan's label field).
+/// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
+/// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
 void print_truth_table(const DetectOptions& options, const Detector& detector, const PointCloud& scan,
                        const DetectionResult& result) {
     if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
@@ -181,21 +181,14 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
     } catch (const json::exception& error) {
         throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
     }
-    const auto furniture = [](const json& object) {
-        const std::string c = object.at("class").get<std::string>();
-        return c == "chair" || c == "table";
-    };
+    const std::vector<TruthObject> truth_objects = read_truth_objects(options.truth);
     std::printf("%-7s %6s  %-24s %5s  %-6s %-24s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
                 "model (cut)", "score", "2-way", "vfh", "xy err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
     int true_positives = 0, false_positives = 0, wrong_class = 0;
     for (const Detection& detection : result.detections) {
-        std::map<std::uint32_t, std::size_t> votes;
-        for (std::uint32_t i : detection.points) ++votes[scan.label[i]];
-        std::uint32_t label = 0;
-        std::size_t most = 0;
-        for (const auto& [l, count] : votes)
-            if (count > most) label = l, most = count;
+        const ClusterTruth truth_of_cluster = cluster_truth(detection.points, scan.label, truth_objects);
+        const std::uint32_t label = truth_of_cluster.object;
         const auto object = objects.find(label);
         std::string truth_name = "floor";
         std::string truth_class = "other";
@@ -219,7 +212,7 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
         const std::string found_class = detection.object_class.value_or("-");
         std::string outcome;
         if (detection.object_class) {
-            if (object != objects.end() && *detection.object_class == truth_class) {
+            if (truth_of_cluster.furniture_class && *detection.object_class == *truth_of_cluster.furniture_class) {
                 outcome = "correct";
                 ++true_positives;
                 found[label] = true;
@@ -229,7 +222,7 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
                 const json& p = object->second.at("position");
                 const Eigen::Vector2f truth_xy(p.at(0).get<float>(), p.at(1).get<float>());
                 std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_xy).norm()));
-            } else if (object != objects.end() && furniture(object->second)) {
+            } else if (truth_of_cluster.furniture_class) {
                 outcome = "WRONG CLASS";
                 ++wrong_class;
             } else {
@@ -237,7 +230,7 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
                 ++false_positives;
             }
         } else {
-            outcome = object != objects.end() && furniture(object->second) ? "MISSED" : "correct (none)";
+            outcome = truth_of_cluster.furniture_class ? "MISSED" : "correct (none)";
         }
         std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-24s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, vfh, error,
@@ -245,7 +238,7 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
     }
     int furniture_count = 0;
     for (const auto& [id, object] : objects) {
-        if (!furniture(object)) continue;
+        if (!is_furniture_class(object.at("class").get<std::string>())) continue;
         ++furniture_count;
         if (!found.count(id))
             std::printf("  not found: %u %s (%s), %.0f%% visible\n", id, object.at("type").get<std::string>().c_str(),

@@ -19,8 +19,11 @@ int main(int argc, char** argv) {
     vpod::cli::add_acquire_command(app);
     vpod::cli::add_db_command(app);
     vpod::cli::add_detect_command(app);
+    vpod::cli::add_eval_command(app);
     try {
         app.parse(argc, argv);
+    } catch (const CLI::RuntimeError& error) {
+        return error.get_exit_code();  // a command's own status (vpod eval: failed scans)
     } catch (const CLI::ParseError& error) {
         const int status = app.exit(error);
         return status == 0 ? vpod::cli::kSuccess : vpod::cli::kUsageError;

@@ -4,7 +4,8 @@
 //   header (64 bytes): magic "VPODDB\r\n", u32 format version, u32 section count, u64 file
 //     size, u64 FNV-1a 64 of the section table, u64 FNV-1a 64 of the header's first 32 bytes
 //   section table: per section u32 id, u32 0, u64 offset, u64 size, u64 FNV-1a 64 of its bytes
-//   sections, each starting on a 64-byte boundary: meta (config, classes, names), full models,
+//   sections, each starting on a 64-byte boundary: meta (config, classes, names), full models
+//     (class, viewpoint, point range, object pose if known),
 //     points, entries, point masks (per entry a bit per point of its full model), vfh (rows x
 //     histogram_stride(308) floats, padding zero) and vfh group sums (HistogramMatrixView::
 //     group_sums' layout). Every byte is covered by a checksum or must be zero.
@@ -25,7 +26,9 @@
 
 namespace vpod {
 
-inline constexpr std::uint32_t kDatabaseFormatVersion = 1;
+/// 2: full models carry their object pose (ModelView::object_pose); version 1 files are refused
+/// (rebuild them).
+inline constexpr std::uint32_t kDatabaseFormatVersion = 2;
 
 /// The file's bytes. Throws std::invalid_argument for a database whose parts disagree (a row
 /// count that is not the entry count, an index past its full model's points).

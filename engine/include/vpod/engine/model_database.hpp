@@ -19,6 +19,7 @@
 #include "vpod/kernels/voxel_grid.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <cstddef>
 #include <cstdint>
@@ -70,6 +71,9 @@ struct ModelView {
     std::string name;           ///< the view's id, e.g. its file stem
     Points points;              ///< the object's points alone
     Eigen::Vector3f viewpoint = Eigen::Vector3f::Zero();  ///< the sensor position
+    /// Object frame (front +x, floor z = 0) -> the view's frame, when known (`vpod db build
+    /// --default`): what turns a detection's model pose into the object's pose (evaluation).
+    std::optional<Eigen::Isometry3f> object_pose = std::nullopt;
 };
 
 struct DatabaseConfig {
@@ -91,6 +95,7 @@ struct FullModel {
     std::string name;
     Eigen::Vector3f viewpoint = Eigen::Vector3f::Zero();
     Points points;
+    std::optional<Eigen::Isometry3f> object_pose = std::nullopt;  ///< ModelView::object_pose
 };
 
 /// One searchable model: a full model (kind full, every point) or one of its cuts.

@@ -1,0 +1,203 @@
+#pragma once
+// The paper's evaluation (V, Fig. 7): every cluster of a scan scored against its ground truth,
+// for five classifiers swept over the VFH distance threshold.
+//
+// Ground truth of a cluster (cluster_truth): the object holding the most of its input points
+// (the scan's label field; label 0, the floor, is an object like any other, ties go to the
+// lower label). The cluster is furniture, of that object's class, when the object is a chair or
+// a table and holds more than half of the cluster's points; otherwise it is non-furniture. A
+// cluster that merges a chair and a table (the paper's Fig. 8a) is thus furniture of the class
+// that holds most of it, or, when neither does, non-furniture: calling it a chair is then a
+// false positive, and neither object has a cluster of its own (the paper's clustering error).
+//
+// Methods (the class a cluster gets at VFH threshold t; a distance d is within t when d <= t):
+//   vfh_full            every cluster: the class of the nearest full-model VFH, if within t;
+//   vfh_full_prefilter  the same for the clusters the prefilter keeps (others: no class);
+//   vfh_partial         kept clusters: the class of the nearest entry (full or partial model);
+//   vpod                kept clusters: of the detector's candidates within t, the best that
+//                       passes the one-way verification (the paper's scoring), ranked by score;
+//   vpod_two_way        the same with the two-way score too (the detector's default), ranked by
+//                       score x two-way score.
+// A ClusterRecord holds just enough to replay all five at any t, so the ROC of a set of scans
+// is computed from their records alone (no rescan, no database).
+//
+// Rates: TPR = furniture clusters given their class / furniture clusters; FPR = non-furniture
+// clusters given any furniture class / non-furniture clusters (0 when a denominator is 0). A
+// furniture cluster given the other furniture class is neither. The sweep visits every distance
+// at which some cluster's outcome changes, so the curve is exact (no grid whose resolution
+// would hide a step), at O(E log E) for E changes, a few per cluster.
+
+#include "vpod/engine/detector.hpp"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace vpod {
+
+/// "chair" and "table": the classes whose clusters count as furniture.
+bool is_furniture_class(std::string_view object_class);
+
+/// An object's place on the floor: position (world, metres) and heading (the object frame's +x,
+/// radians from the world's +x about z). Furniture stands upright, so this is its whole pose.
+struct FloorPose {
+    Eigen::Vector3f position = Eigen::Vector3f::Zero();
+    float yaw_rad = 0;
+};
+
+/// The floor pose of an upright object frame -> world transform.
+FloorPose floor_pose(const Eigen::Isometry3f& object_to_world);
+
+/// One object of a scan's ground truth.
+struct TruthObject {
+    std::uint32_t label = 0;   ///< its label in the scan (1, 2, ...; 0 is the floor)
+    std::string object_class;  ///< "chair", "table", "other"
+    FloorPose pose;
+    /// Turning it by 360 deg / symmetry maps it onto itself: 1 (a chair), 2 (a rectangular
+    /// table), 0 for any angle (a round table or stool): yaw errors are taken modulo this.
+    int symmetry = 1;
+};
+
+struct ClusterTruth {
+    std::uint32_t object = 0;  ///< label of the object holding the most points
+    double share = 0;          ///< its fraction of the cluster's points
+    /// The object's class when the cluster is furniture (rule above); nullopt: non-furniture.
+    std::optional<std::string> furniture_class;
+};
+
+/// The rule above. `labels` is the scan's label field, `points` the cluster's input indices
+/// (each < labels.size()), `objects` the ground truth (any order). An empty cluster, or a
+/// majority label not among the objects (the floor), is non-furniture. Throws
+/// std::invalid_argument for an index past `labels`.
+ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<const std::uint32_t> labels,
+                           std::span<const TruthObject> objects);
+
+/// A database entry nearest to a cluster's VFH.
+struct NearestModel {
+    float distance = 0;
+    std::string object_class;
+};
+
+/// One candidate of the detector, as much as the replay needs.
+struct CandidateRecord {
+    float vfh_distance = 0;
+    std::string object_class;
+    bool one_way = false;  ///< passes the geometric tests, the evidence and the one-way score
+    bool two_way = false;  ///< and the two-way score: the detector's verified
+    double score = 0;
+    double two_way_score = 0;
+    /// Where the candidate puts the object: the pose into the scan of the full model's object
+    /// frame; nullopt when the database does not know that frame.
+    std::optional<FloorPose> object_pose = std::nullopt;
+};
+
+struct ClusterRecord {
+    std::uint32_t cluster = 0;  ///< Detection::cluster
+    std::uint32_t points = 0;   ///< input points in the cluster
+    ClusterTruth truth;
+    bool kept = false;          ///< the prefilter kept it
+    std::optional<NearestModel> nearest_full;  ///< nullopt: no VFH (too sparse for normals)
+    std::optional<NearestModel> nearest_any;
+    std::vector<CandidateRecord> candidates;   ///< by ascending VFH distance, as the detector's
+};
+
+/// A furniture object of the ground truth that has points in some cluster (one "seen").
+struct SeenFurniture {
+    TruthObject object;
+    bool own_cluster = false;  ///< it is the furniture truth of at least one cluster
+};
+
+struct ScanRecord {
+    std::vector<ClusterRecord> clusters;
+    std::vector<SeenFurniture> furniture;
+};
+
+/// The record of one scan: `result` must come from `detector` run with report_prefiltered on
+/// the scan whose label field is `labels`. Computes the nearest full-model and nearest-entry
+/// VFH of every cluster (the detector searches kept clusters only). Throws
+/// std::invalid_argument when a detection indexes past `labels`.
+ScanRecord make_scan_record(const Detector& detector, const DetectionResult& result,
+                            std::span<const std::uint32_t> labels, std::span<const TruthObject> objects);
+
+enum class Method : std::uint8_t { vfh_full, vfh_full_prefilter, vfh_partial, vpod, vpod_two_way };
+inline constexpr std::size_t kMethods = 5;
+
+/// "vfh_full", "vfh_full_prefilter", "vfh_partial", "vpod", "vpod_two_way".
+std::string_view method_name(Method method);
+
+/// The class `method` gives the cluster at threshold t; nullopt for none.
+std::optional<std::string> classify(const ClusterRecord& cluster, Method method, float threshold);
+
+/// A vertex of the ROC: the counts at every t in [threshold, next vertex's threshold).
+struct RocPoint {
+    float threshold = 0;
+    std::size_t true_positives = 0;
+    std::size_t false_positives = 0;
+    double tpr = 0;
+    double fpr = 0;
+};
+
+struct MethodSummary {
+    std::vector<RocPoint> roc;   ///< by ascending threshold; (0, 0) below the first is implied
+    double best_tpr = 0;         ///< highest TPR at any threshold
+    double fpr_at_best_tpr = 0;  ///< lowest FPR reaching it
+    float threshold_at_best_tpr = 0;  ///< the smallest threshold reaching it (0: never above 0)
+    double tpr_at_fpr_5 = 0;     ///< highest TPR at FPR <= 5 %
+    /// Trapezoids from (0, 0) through the vertices, then the last TPR held out to FPR 1 (no
+    /// threshold classifies more): 1 is perfect, 0 never right.
+    double auc = 0;
+};
+
+/// Object level (Detector's operating point, t = infinity): a seen furniture object is found
+/// when some cluster of its scan gets its class with an object pose within 15 cm (3-D) and 20
+/// deg of yaw (modulo its symmetry).
+struct ObjectLevel {
+    std::size_t found = 0;
+    std::size_t with_pose = 0;  ///< seen objects whose scan's candidates carry object poses
+};
+
+struct EvaluationSummary {
+    std::array<MethodSummary, kMethods> methods;  ///< indexed by Method
+    std::array<ObjectLevel, kMethods> objects;    ///< vpod and vpod_two_way only (no pose else)
+    std::size_t scans = 0;
+    std::size_t furniture_clusters = 0;
+    std::size_t other_clusters = 0;
+    std::size_t furniture_seen = 0;
+    std::size_t furniture_with_own_cluster = 0;
+    /// The paper's dashed line: furniture_with_own_cluster / furniture_seen (0 when none seen).
+    double max_possible_tpr = 0;
+};
+
+inline constexpr float kFoundPositionM = 0.15f;
+inline constexpr float kFoundYawDeg = 20.0f;
+
+/// Whether `estimate` is within kFoundPositionM and kFoundYawDeg of `truth`, yaw modulo its
+/// symmetry.
+bool pose_found(const FloorPose& estimate, const TruthObject& truth);
+
+/// Collects scan records one at a time (merge streams them from the results files) and keeps
+/// only counters and each cluster's outcome changes, a few bytes each. The summary depends on
+/// the set of records added, not on their order.
+class RocAccumulator {
+public:
+    void add(const ScanRecord& scan);
+    EvaluationSummary summary() const;
+
+private:
+    struct Change {
+        float threshold;
+        std::int8_t true_positives;
+        std::int8_t false_positives;
+    };
+    std::array<std::vector<Change>, kMethods> changes_;
+    EvaluationSummary counts_;
+};
+
+}  // namespace vpod

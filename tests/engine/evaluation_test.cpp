@@ -1,0 +1,306 @@
+#include "vpod/engine/evaluation.hpp"
+
+#include "../support/chair_scenes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr float kRadPerDeg = static_cast<float>(std::numbers::pi / 180);
+
+// ---- the ground-truth rule ----
+
+TEST(ClusterTruth, TheObjectHoldingMostPointsDecidesAndMustHoldMoreThanHalf) {
+    const std::vector<TruthObject> objects{{1, "chair", {}, 1}, {2, "table", {}, 2}, {3, "other", {}, 1}};
+    const std::vector<std::uint32_t> labels{1, 1, 1, 2, 2, 3, 3, 3, 0, 0};
+    const std::vector<std::uint32_t> chair_and_table{0, 1, 2, 3, 4};  // 3 chair, 2 table points
+    ClusterTruth truth = cluster_truth(chair_and_table, labels, objects);
+    EXPECT_EQ(truth.object, 1u);
+    EXPECT_DOUBLE_EQ(truth.share, 0.6);
+    EXPECT_EQ(truth.furniture_class, std::optional<std::string>("chair"));
+
+    // A merged chair and table with neither above half: non-furniture, and no cluster of their own.
+    const std::vector<std::uint32_t> mixed{0, 1, 3, 4, 5};  // 2 chair, 2 table, 1 box
+    truth = cluster_truth(mixed, labels, objects);
+    EXPECT_EQ(truth.object, 1u);  // ties go to the lower label
+    EXPECT_FALSE(truth.furniture_class.has_value());
+
+    EXPECT_FALSE(cluster_truth(std::vector<std::uint32_t>{5, 6, 7, 0}, labels, objects).furniture_class);  // clutter
+    EXPECT_FALSE(cluster_truth(std::vector<std::uint32_t>{8, 9, 0}, labels, objects).furniture_class);     // floor
+    EXPECT_FALSE(cluster_truth(std::vector<std::uint32_t>{}, labels, objects).furniture_class);
+    EXPECT_THROW(cluster_truth(std::vector<std::uint32_t>{10}, labels, objects), std::invalid_argument);
+}
+
+// ---- methods, ROC and metrics on hand-made records ----
+
+ClusterRecord make_cluster(std::optional<std::string> truth, bool kept, std::optional<NearestModel> full,
+                           std::optional<NearestModel> any, std::vector<CandidateRecord> candidates = {}) {
+    ClusterRecord cluster;
+    cluster.truth.furniture_class = std::move(truth);
+    cluster.kept = kept;
+    cluster.nearest_full = std::move(full);
+    cluster.nearest_any = std::move(any);
+    cluster.candidates = std::move(candidates);
+    return cluster;
+}
+
+CandidateRecord candidate(float distance, const char* object_class, bool one_way, bool two_way, double score,
+                          double two_way_score) {
+    return {distance, object_class, one_way, two_way, score, two_way_score};
+}
+
+TEST(Classify, EachMethodReadsItsPartOfTheRecord) {
+    const ClusterRecord dropped = make_cluster(std::nullopt, false, NearestModel{20, "chair"}, NearestModel{5, "chair"});
+    EXPECT_EQ(classify(dropped, Method::vfh_full, 20), std::optional<std::string>("chair"));
+    EXPECT_FALSE(classify(dropped, Method::vfh_full, 19.9f));
+    for (const Method m : {Method::vfh_full_prefilter, Method::vfh_partial, Method::vpod, Method::vpod_two_way})
+        EXPECT_FALSE(classify(dropped, m, kInf)) << method_name(m);
+
+    const ClusterRecord kept = make_cluster("table", true, NearestModel{30, "chair"}, NearestModel{10, "table"},
+                                            {candidate(10, "table", true, false, 0.9, 0.4),
+                                             candidate(12, "chair", true, true, 0.7, 0.6),
+                                             candidate(15, "table", true, true, 0.8, 0.9)});
+    EXPECT_EQ(classify(kept, Method::vfh_full_prefilter, 30), std::optional<std::string>("chair"));
+    EXPECT_EQ(classify(kept, Method::vfh_partial, 10), std::optional<std::string>("table"));
+    EXPECT_EQ(classify(kept, Method::vpod, 10), std::optional<std::string>("table"));   // one-way: 0.9 best
+    EXPECT_FALSE(classify(kept, Method::vpod_two_way, 11));                           // two-way refused it
+    EXPECT_EQ(classify(kept, Method::vpod_two_way, 12), std::optional<std::string>("chair"));
+    EXPECT_EQ(classify(kept, Method::vpod_two_way, 15), std::optional<std::string>("table"));  // 0.72 > 0.42
+}
+
+TEST(RocAccumulator, VfhCurvesStepAtEachClustersNearestDistance) {
+    ScanRecord scan;
+    scan.clusters = {make_cluster("chair", true, NearestModel{10, "chair"}, NearestModel{5, "chair"}),
+                     make_cluster("table", true, NearestModel{30, "chair"}, NearestModel{8, "table"}),  // wrong class
+                     make_cluster(std::nullopt, false, NearestModel{20, "chair"}, NearestModel{20, "chair"}),
+                     make_cluster(std::nullopt, true, NearestModel{40, "table"}, NearestModel{6, "chair"})};
+    RocAccumulator accumulator;
+    accumulator.add(scan);
+    const EvaluationSummary summary = accumulator.summary();
+    EXPECT_EQ(summary.furniture_clusters, 2u);
+    EXPECT_EQ(summary.other_clusters, 2u);
+
+    const MethodSummary& full = summary.methods[static_cast<std::size_t>(Method::vfh_full)];
+    ASSERT_EQ(full.roc.size(), 3u);  // 10: TP, 20: FP, 30: wrong class (no change), 40: FP
+    EXPECT_EQ(full.roc[0].threshold, 10);
+    EXPECT_EQ(full.roc[0].true_positives, 1u);
+    EXPECT_EQ(full.roc[1].false_positives, 1u);
+    EXPECT_EQ(full.roc[2].threshold, 40);
+    EXPECT_DOUBLE_EQ(full.roc[2].fpr, 1.0);
+    EXPECT_DOUBLE_EQ(full.best_tpr, 0.5);
+    EXPECT_DOUBLE_EQ(full.fpr_at_best_tpr, 0.0);
+    EXPECT_EQ(full.threshold_at_best_tpr, 10);
+    EXPECT_DOUBLE_EQ(full.tpr_at_fpr_5, 0.5);
+    EXPECT_DOUBLE_EQ(full.auc, 0.5);  // 0.5 TPR from FPR 0 to 1
+
+    const MethodSummary& prefiltered = summary.methods[static_cast<std::size_t>(Method::vfh_full_prefilter)];
+    ASSERT_EQ(prefiltered.roc.size(), 2u);  // the dropped cluster's FP is gone
+    EXPECT_DOUBLE_EQ(prefiltered.roc[1].fpr, 0.5);
+
+    const MethodSummary& partial = summary.methods[static_cast<std::size_t>(Method::vfh_partial)];
+    ASSERT_EQ(partial.roc.size(), 3u);  // 5: TP, 6: FP, 8: TP
+    EXPECT_DOUBLE_EQ(partial.best_tpr, 1.0);
+    EXPECT_DOUBLE_EQ(partial.fpr_at_best_tpr, 0.5);
+    EXPECT_DOUBLE_EQ(partial.tpr_at_fpr_5, 0.5);
+    EXPECT_DOUBLE_EQ(partial.auc, 0.5 * 0.5 + 0.5 * 1.0);  // TPR 0.5 up to FPR 0.5, then 1
+}
+
+TEST(RocAccumulator, VpodFollowsTheChosenCandidateAsTheThresholdGrows) {
+    // Right at 10, then a better-ranked candidate of the wrong class takes over at 20.
+    ScanRecord scan;
+    scan.clusters = {make_cluster("chair", true, NearestModel{10, "chair"}, NearestModel{10, "chair"},
+                                  {candidate(10, "chair", true, true, 0.7, 0.7), candidate(20, "table", true, true, 0.9, 0.9)}),
+                     make_cluster(std::nullopt, true, NearestModel{15, "chair"}, NearestModel{15, "chair"},
+                                  {candidate(15, "chair", false, false, 0.2, 0.1), candidate(25, "chair", true, false, 0.8, 0.1)})};
+    RocAccumulator accumulator;
+    accumulator.add(scan);
+    const EvaluationSummary summary = accumulator.summary();
+    const MethodSummary& one_way = summary.methods[static_cast<std::size_t>(Method::vpod)];
+    ASSERT_EQ(one_way.roc.size(), 3u);
+    EXPECT_EQ(one_way.roc[0].true_positives, 1u);
+    EXPECT_EQ(one_way.roc[1].threshold, 20);
+    EXPECT_EQ(one_way.roc[1].true_positives, 0u);
+    EXPECT_EQ(one_way.roc[2].false_positives, 1u);  // the one-way score lets the clutter through
+    EXPECT_DOUBLE_EQ(one_way.best_tpr, 1.0);
+    EXPECT_DOUBLE_EQ(one_way.fpr_at_best_tpr, 0.0);
+
+    const MethodSummary& two_way = summary.methods[static_cast<std::size_t>(Method::vpod_two_way)];
+    ASSERT_EQ(two_way.roc.size(), 2u);
+    EXPECT_EQ(two_way.roc[1].false_positives, 0u);
+    EXPECT_DOUBLE_EQ(two_way.auc, 0.0);  // ends at TPR 0
+}
+
+TEST(RocAccumulator, TheSummaryDependsOnTheSetOfScansNotTheirOrder) {
+    std::vector<ScanRecord> scans(3);
+    scans[0].clusters = {make_cluster("chair", true, NearestModel{10, "chair"}, NearestModel{4, "chair"})};
+    scans[1].clusters = {make_cluster(std::nullopt, true, NearestModel{7, "table"}, NearestModel{3, "table"})};
+    scans[2].clusters = {make_cluster("table", false, NearestModel{7, "table"}, std::nullopt)};
+    scans[2].furniture = {{{1, "table", {}, 2}, true}, {{2, "chair", {}, 1}, false}};
+    RocAccumulator forward, backward;
+    for (const ScanRecord& scan : scans) forward.add(scan);
+    for (auto it = scans.rbegin(); it != scans.rend(); ++it) backward.add(*it);
+    const EvaluationSummary a = forward.summary(), b = backward.summary();
+    EXPECT_EQ(a.scans, 3u);
+    EXPECT_DOUBLE_EQ(a.max_possible_tpr, 0.5);
+    for (std::size_t m = 0; m < kMethods; ++m) {
+        ASSERT_EQ(a.methods[m].roc.size(), b.methods[m].roc.size());
+        for (std::size_t i = 0; i < a.methods[m].roc.size(); ++i) {
+            EXPECT_EQ(a.methods[m].roc[i].threshold, b.methods[m].roc[i].threshold);
+            EXPECT_EQ(a.methods[m].roc[i].true_positives, b.methods[m].roc[i].true_positives);
+            EXPECT_EQ(a.methods[m].roc[i].false_positives, b.methods[m].roc[i].false_positives);
+        }
+        EXPECT_EQ(a.methods[m].auc, b.methods[m].auc);
+    }
+    // Two changes at the same threshold (7: a TP and an FP) make one vertex.
+    EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].threshold, 7);
+    EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].true_positives, 1u);
+    EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].false_positives, 1u);
+}
+
+TEST(RocAccumulator, NoClustersGiveZeroRatesNotNaN) {
+    RocAccumulator accumulator;
+    accumulator.add({});
+    const EvaluationSummary summary = accumulator.summary();
+    EXPECT_EQ(summary.scans, 1u);
+    EXPECT_EQ(summary.max_possible_tpr, 0.0);
+    for (const MethodSummary& method : summary.methods) {
+        EXPECT_TRUE(method.roc.empty());
+        EXPECT_EQ(method.auc, 0.0);
+    }
+}
+
+TEST(PoseFound, PositionAndYawModuloTheObjectsSymmetry) {
+    TruthObject table{1, "table", {{2, 1, 0}, 0.3f}, 2};
+    EXPECT_TRUE(pose_found({{2.1f, 1.05f, 0.02f}, 0.3f + std::numbers::pi_v<float>}, table));  // turned 180 deg
+    EXPECT_FALSE(pose_found({{2.1f, 1.12f, 0}, 0.3f}, table));                                 // 16 cm off
+    table.symmetry = 1;
+    EXPECT_FALSE(pose_found({{2, 1, 0}, 0.3f + std::numbers::pi_v<float>}, table));
+    EXPECT_TRUE(pose_found({{2, 1, 0}, 0.3f + 19 * kRadPerDeg}, table));
+    EXPECT_FALSE(pose_found({{2, 1, 0}, 0.3f - 21 * kRadPerDeg}, table));
+    EXPECT_TRUE(pose_found({{2, 1, 0}, 0.3f + 2 * std::numbers::pi_v<float> - 5 * kRadPerDeg}, table));  // wraps
+    table.symmetry = 0;
+    EXPECT_TRUE(pose_found({{2, 1, 0}, 2.0f}, table));
+}
+
+// ---- hand-built scenes, detected with the chairs-only database ----
+
+struct Evaluated {
+    test::SceneScan scene;
+    ScanRecord record;
+};
+
+/// Scans `objects` (labels 1, 2, ... in order) and makes its record, the prefilter's drops reported.
+Evaluated evaluate(std::vector<scanner::SceneObject> objects, DetectorConfig config = {}) {
+    std::vector<TruthObject> truth;
+    for (std::size_t i = 0; i < objects.size(); ++i)
+        truth.push_back({static_cast<std::uint32_t>(i + 1), std::string(scanner::class_name(objects[i].object_class)),
+                         {objects[i].position, objects[i].yaw_deg * kRadPerDeg}, 1});
+    Evaluated evaluated{test::scan_scene(std::move(objects)), {}};
+    config.report_prefiltered = true;
+    const Detector detector(test::chair_database(), config);
+    const DetectionResult result = detector.detect(evaluated.scene.scan.cloud.points, evaluated.scene.sensor_pose);
+    evaluated.record = make_scan_record(detector, result, evaluated.scene.scan.cloud.label, truth);
+    return evaluated;
+}
+
+/// The record of the cluster whose truth is object `label`.
+const ClusterRecord* cluster_of(const ScanRecord& record, std::uint32_t label) {
+    for (const ClusterRecord& cluster : record.clusters)
+        if (cluster.truth.object == label && cluster.truth.share > 0.5) return &cluster;
+    return nullptr;
+}
+
+scanner::SceneObject placed(scanner::SceneObject object, Eigen::Vector3f position, float yaw_deg) {
+    object.position = position;
+    object.yaw_deg = yaw_deg;
+    return object;
+}
+
+scanner::SceneObject builtin(const char* type, scanner::BuiltinParams params = {}) {
+    scanner::SceneObject object;
+    object.source = scanner::BuiltinSource{type, std::move(params)};
+    object.object_class = scanner::find_builtin(type)->object_class;
+    return object;
+}
+
+TEST(EvaluationScenes, ALoneChairIsFoundByEveryMethodWithItsPose) {
+    const Evaluated e = evaluate({placed(test::reference_chair(), {2.2f, 0.6f, 0}, 200)});
+    const ClusterRecord* chair = cluster_of(e.record, 1);
+    ASSERT_NE(chair, nullptr);
+    EXPECT_EQ(chair->truth.furniture_class, std::optional<std::string>("chair"));
+    EXPECT_TRUE(chair->kept);
+    for (std::size_t m = 0; m < kMethods; ++m)
+        EXPECT_EQ(classify(*chair, static_cast<Method>(m), kInf), std::optional<std::string>("chair"))
+            << method_name(static_cast<Method>(m));
+    ASSERT_EQ(e.record.furniture.size(), 1u);
+    EXPECT_TRUE(e.record.furniture[0].own_cluster);
+
+    RocAccumulator accumulator;
+    accumulator.add(e.record);
+    const EvaluationSummary summary = accumulator.summary();
+    EXPECT_EQ(summary.max_possible_tpr, 1.0);
+    for (const Method m : {Method::vpod, Method::vpod_two_way}) {
+        EXPECT_EQ(summary.methods[static_cast<std::size_t>(m)].best_tpr, 1.0);
+        EXPECT_EQ(summary.objects[static_cast<std::size_t>(m)].with_pose, 1u);
+        EXPECT_EQ(summary.objects[static_cast<std::size_t>(m)].found, 1u) << method_name(m);
+    }
+}
+
+TEST(EvaluationScenes, AChairBehindAWallIsFoundByPartialModelsAndTheWallByNone) {
+    // The wall segment hides the chair's right half from the sensor (at the origin, facing +x).
+    const Evaluated e = evaluate({placed(test::reference_chair(), {2.8f, 0.25f, 0}, 180),
+                                  placed(builtin("wall", {{"width", 1.2}, {"height", 2.2}}), {1.8f, -0.55f, 0}, 0)});
+    const ClusterRecord* chair = cluster_of(e.record, 1);
+    const ClusterRecord* wall = cluster_of(e.record, 2);
+    ASSERT_NE(chair, nullptr);
+    ASSERT_NE(wall, nullptr);
+    EXPECT_FALSE(wall->truth.furniture_class.has_value());
+    // Partial models match the half chair more closely than any full model does.
+    ASSERT_TRUE(chair->nearest_any && chair->nearest_full);
+    EXPECT_LT(chair->nearest_any->distance, chair->nearest_full->distance);
+    EXPECT_EQ(classify(*chair, Method::vpod_two_way, kInf), std::optional<std::string>("chair"));
+    // With chairs the only class, VFH calls the wall a chair at a loose enough threshold;
+    // verification does not.
+    EXPECT_EQ(classify(*wall, Method::vfh_full, kInf), std::optional<std::string>("chair"));
+    EXPECT_FALSE(classify(*wall, Method::vpod_two_way, kInf));
+}
+
+TEST(EvaluationScenes, ABoardLikeAChairBackFoolsVfhButNotVpod) {
+    const Evaluated e = evaluate({placed(builtin("board", {{"width", 0.44}, {"height", 0.45}}), {2.0f, -0.3f, 0}, 180)});
+    const ClusterRecord* board = cluster_of(e.record, 1);
+    ASSERT_NE(board, nullptr);
+    EXPECT_TRUE(board->kept);
+    EXPECT_FALSE(board->truth.furniture_class.has_value());
+    for (const Method m : {Method::vfh_full, Method::vfh_full_prefilter, Method::vfh_partial})
+        EXPECT_EQ(classify(*board, m, kInf), std::optional<std::string>("chair")) << method_name(m);
+    EXPECT_FALSE(classify(*board, Method::vpod, kInf));
+    EXPECT_FALSE(classify(*board, Method::vpod_two_way, kInf));
+    // Partial models bring the false positive in at a tighter threshold than full models.
+    EXPECT_LT(board->nearest_any->distance, board->nearest_full->distance);
+}
+
+TEST(EvaluationScenes, AWallAChairFitsInsideIsLeftToThePrefilter) {
+    const Evaluated e = evaluate({placed(builtin("wall", {{"width", 4.0}, {"height", 2.6}}), {3.0f, 0, 0}, 0)});
+    const ClusterRecord* wall = cluster_of(e.record, 1);
+    ASSERT_NE(wall, nullptr);
+    EXPECT_FALSE(wall->kept);
+    EXPECT_TRUE(wall->candidates.empty());
+    EXPECT_EQ(classify(*wall, Method::vfh_full, kInf), std::optional<std::string>("chair"));
+    for (const Method m : {Method::vfh_full_prefilter, Method::vfh_partial, Method::vpod, Method::vpod_two_way})
+        EXPECT_FALSE(classify(*wall, m, kInf)) << method_name(m);
+    EXPECT_TRUE(e.record.furniture.empty());
+}
+
+}  // namespace
+}  // namespace vpod

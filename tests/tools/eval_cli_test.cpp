@@ -1,0 +1,157 @@
+// vpod eval and vpod eval merge from the command line, on two tiny scenes and the chairs-only
+// database of the engine tests.
+
+#include "../support/chair_scenes.hpp"
+#include "../support/run_vpod.hpp"
+#include "../support/scratch_dir.hpp"
+
+#include "vpod/engine/database_file.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+using test::run_vpod;
+using test::slurp;
+
+class EvalCli : public test::ScratchDirTest {
+protected:
+    void SetUp() override {
+        ScratchDirTest::SetUp();
+        std::filesystem::create_directories(dir_ / "scenes");
+        db_ = (dir_ / "chairs.vpod").string();
+        save_database(test::chair_database(), db_);
+        // A lone chair (found by every method) and a board like a chair back (fools VFH only).
+        std::ofstream(dir_ / "scenes" / "a_chair.json")
+            << R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"builtin": "four_leg_chair", "class": "chair",
+                   "position": [2.2, 0.6, 0], "yaw_deg": 200}]})";
+        std::ofstream(dir_ / "scenes" / "b_board.json")
+            << R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"builtin": "board", "params": {"width": 0.44,
+                   "height": 0.45}, "position": [2.0, -0.3, 0], "yaw_deg": 180}]})";
+    }
+    test::RunResult run(const std::string& arguments) const { return run_vpod(arguments, dir_); }
+    std::string eval(const std::string& out, const std::string& more = "") const {
+        return "eval --scenes " + (dir_ / "scenes").string() + " --db " + db_ + " --out " + (dir_ / out).string() + " " +
+               more;
+    }
+    nlohmann::json summary(const std::string& out) const {
+        return nlohmann::json::parse(slurp(dir_ / out / "summary.json"));
+    }
+    std::vector<std::string> lines(const std::string& out) const {
+        std::istringstream text(slurp(dir_ / out / "results.jsonl"));
+        std::vector<std::string> found;
+        for (std::string line; std::getline(text, line);) found.push_back(line);
+        return found;
+    }
+
+    std::string db_;
+};
+
+TEST_F(EvalCli, ScoresEachMethodAndWritesEveryOutput) {
+    const test::RunResult result = run(eval("all", "--threads 1"));
+    ASSERT_EQ(result.status, 0) << result.err;
+    const nlohmann::json s = summary("all");
+    EXPECT_EQ(s["scans"], 2);
+    EXPECT_EQ(s["failed_scans"], 0);
+    EXPECT_EQ(s["max_possible_tpr"], 1.0);
+    EXPECT_EQ(s["methods"]["vpod_two_way"]["best_tpr"], 1.0);
+    EXPECT_EQ(s["methods"]["vpod_two_way"]["fpr_at_best_tpr"], 0.0);
+    EXPECT_EQ(s["clusters"]["furniture"], 1);
+    EXPECT_EQ(s["clusters"]["other"], 1);
+    for (const char* method : {"vfh_full", "vfh_full_prefilter", "vfh_partial", "vpod", "vpod_two_way"})
+        for (const char* key : {"best_tpr", "fpr_at_best_tpr", "tpr_at_fpr_5", "auc"})
+            EXPECT_TRUE(s["methods"][method][key].is_number()) << method << " " << key;
+    EXPECT_EQ(s["objects_found"]["vpod_two_way"]["found"], 1);
+    EXPECT_EQ(lines("all").size(), 2u);
+    const std::string csv = slurp(dir_ / "all" / "roc.csv");
+    EXPECT_EQ(csv.rfind("method,threshold,true_positives,false_positives,positives,negatives,tpr,fpr\n", 0), 0u);
+    // The board is a chair to every plain VFH once the threshold lets it in, never to VPOD.
+    for (const std::string method : {"vfh_full", "vfh_full_prefilter", "vfh_partial", "vpod", "vpod_two_way"}) {
+        const std::size_t last = csv.rfind("\n" + method + ",");
+        ASSERT_NE(last, std::string::npos) << method;
+        const std::string row = csv.substr(last + 1, csv.find('\n', last + 1) - last - 1);
+        EXPECT_EQ(row.substr(row.find(',', method.size() + 1) + 1),
+                  method.starts_with("vpod") ? "1,0,1,1,1.000000,0.000000" : "1,1,1,1,1.000000,1.000000")
+            << row;
+    }
+    EXPECT_NE(slurp(dir_ / "all" / "report.md").find("| vpod_two_way | 100.0 %"), std::string::npos);
+    EXPECT_EQ(slurp(dir_ / "all" / "roc.png").substr(1, 3), "PNG");
+    EXPECT_NE(slurp(dir_ / "all" / "roc.svg").find("<svg"), std::string::npos);
+}
+
+TEST_F(EvalCli, MergedShardsGiveTheUnshardedReport) {
+    ASSERT_EQ(run(eval("all", "--threads 1")).status, 0);
+    for (const char* shard : {"0/2", "1/2"}) {
+        const test::RunResult result = run(eval(std::string("shard") + shard[0], std::string("--threads 2 --shard ") + shard));
+        ASSERT_EQ(result.status, 0) << result.err;
+        EXPECT_EQ(lines(std::string("shard") + shard[0]).size(), 1u);
+    }
+    const test::RunResult merged =
+        run("eval merge " + (dir_ / "shard0").string() + " " + (dir_ / "shard1").string() + " --out " + (dir_ / "merged").string());
+    ASSERT_EQ(merged.status, 0) << merged.err;
+    for (const char* file : {"summary.json", "roc.csv", "report.md"})
+        EXPECT_EQ(slurp(dir_ / "merged" / file), slurp(dir_ / "all" / file)) << file;
+    // One thread or two, sharded or not: the same lines.
+    std::vector<std::string> all = lines("all"), sharded = lines("shard0");
+    sharded.push_back(lines("shard1").at(0));
+    std::sort(all.begin(), all.end());
+    std::sort(sharded.begin(), sharded.end());
+    EXPECT_EQ(all, sharded);
+
+    // A scan in two shards would count twice: refused, naming the file.
+    const test::RunResult twice =
+        run("eval merge " + (dir_ / "all").string() + " " + (dir_ / "shard1").string() + " --out " + (dir_ / "twice").string());
+    EXPECT_EQ(twice.status, 2);
+    EXPECT_NE(twice.err.find("shard1/results.jsonl"), std::string::npos) << twice.err;
+}
+
+TEST_F(EvalCli, AnUnreadableSceneIsReportedAndTheRunGoesOn) {
+    std::ofstream(dir_ / "scenes" / "c_broken.json") << R"({"sensor": {"position": [0, 0]}, "objects": []})";
+    const test::RunResult result = run(eval("out", "--threads 2"));
+    EXPECT_EQ(result.status, 11) << result.err;  // 10 + one failed scan
+    const nlohmann::json s = summary("out");
+    EXPECT_EQ(s["scans"], 2);
+    EXPECT_EQ(s["failed_scans"], 1);
+    bool error_line = false;
+    for (const std::string& line : lines("out")) {
+        const nlohmann::json json = nlohmann::json::parse(line);
+        if (json.contains("error")) {
+            error_line = true;
+            EXPECT_EQ(json["item"], "c_broken.json");
+            EXPECT_NE(json["error"].get<std::string>().find("c_broken.json"), std::string::npos) << json.dump();
+        }
+    }
+    EXPECT_TRUE(error_line);
+    EXPECT_NE(slurp(dir_ / "out" / "report.md").find("c_broken.json"), std::string::npos);
+
+    // Resuming skips all three (the failure is an outcome too) and reports the same.
+    const std::string before = slurp(dir_ / "out" / "summary.json");
+    const test::RunResult resumed = run(eval("out", "--resume"));
+    EXPECT_EQ(resumed.status, 11);
+    EXPECT_NE(resumed.out.find("3 skipped"), std::string::npos) << resumed.out;
+    EXPECT_EQ(slurp(dir_ / "out" / "summary.json"), before);
+}
+
+TEST_F(EvalCli, BadArgumentsAndInputsExitWithTheirStatus) {
+    EXPECT_EQ(run("eval --scenes " + (dir_ / "scenes").string() + " --out " + (dir_ / "x").string()).status, 1);  // no --db
+    EXPECT_EQ(run(eval("x", "--shard 2/2")).status, 1);
+    const test::RunResult no_db = run("eval --scenes " + (dir_ / "scenes").string() + " --db " + (dir_ / "none.vpod").string() +
+                                      " --out " + (dir_ / "x").string());
+    EXPECT_EQ(no_db.status, 2);
+    EXPECT_NE(no_db.err.find("none.vpod"), std::string::npos) << no_db.err;
+    const test::RunResult no_shard = run("eval merge " + (dir_ / "nowhere").string() + " --out " + (dir_ / "m").string());
+    EXPECT_EQ(no_shard.status, 2);
+    EXPECT_NE(no_shard.err.find("nowhere"), std::string::npos) << no_shard.err;
+}
+
+}  // namespace
+}  // namespace vpod

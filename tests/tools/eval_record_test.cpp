@@ -1,0 +1,77 @@
+#include "vpod/eval_record.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace vpod::cli {
+namespace {
+
+ScanRecord sample_record() {
+    ScanRecord record;
+    ClusterRecord cluster;
+    cluster.cluster = 3;
+    cluster.points = 812;
+    cluster.truth = {4, 0.75, "chair"};
+    cluster.kept = true;
+    cluster.nearest_full = NearestModel{0.25f, "chair"};
+    cluster.nearest_any = NearestModel{0.125f, "table"};
+    cluster.candidates.push_back({0.125f, "table", true, false, 0.7, 0.25, std::nullopt});
+    cluster.candidates.push_back({0.5f, "chair", true, true, 0.8, 0.625, FloorPose{{1.5f, -2.0f, 0.0f}, 0.5f}});
+    record.clusters.push_back(cluster);
+    record.clusters.push_back(ClusterRecord{});
+    record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1}, true});
+    return record;
+}
+
+TEST(EvalRecord, ALineReadsBackToTheSameRecord) {
+    const nlohmann::json line = scan_record_json(sample_record());
+    const ScanRecord read = scan_record_from_json(nlohmann::json::parse(line.dump()));
+    EXPECT_EQ(scan_record_json(read), line);
+    ASSERT_EQ(read.clusters.size(), 2u);
+    EXPECT_EQ(read.clusters[0].truth.furniture_class, std::optional<std::string>("chair"));
+    ASSERT_EQ(read.clusters[0].candidates.size(), 2u);
+    ASSERT_TRUE(read.clusters[0].candidates[1].object_pose.has_value());
+    EXPECT_FLOAT_EQ(read.clusters[0].candidates[1].object_pose->position.y(), -2.0f);
+    EXPECT_FALSE(read.clusters[1].nearest_full.has_value());
+    EXPECT_EQ(read.furniture.at(0).object.label, 4u);
+}
+
+/// The message scan_record_from_json gives for `line`, or "" when it accepts it.
+std::string refusal(const nlohmann::json& line) {
+    try {
+        scan_record_from_json(line);
+    } catch (const std::invalid_argument& error) {
+        return error.what();
+    }
+    return "";
+}
+
+TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
+    const nlohmann::json good = scan_record_json(sample_record());
+    nlohmann::json line = good;
+    line["clusters"][0]["candidates"][1][0] = -1.0;
+    EXPECT_EQ(refusal(line), "/clusters/0/candidates/1/0: not a distance >= 0");
+    line = good;
+    line["clusters"][0]["share"] = 1.5;
+    EXPECT_EQ(refusal(line), "/clusters/0/share: not in [0, 1]");
+    line = good;
+    line["clusters"][0]["full"][1] = 7;
+    EXPECT_EQ(refusal(line), "/clusters/0/full/1: wrong type (number)");
+    line = good;
+    line["furniture"][0].erase("yaw_rad");
+    EXPECT_EQ(refusal(line), "/furniture/0: missing \"yaw_rad\"");
+    line = good;
+    line["clusters"][0]["candidates"][1][6][2] = "up";
+    EXPECT_EQ(refusal(line), "/clusters/0/candidates/1/6/2: not a number");
+    line = good;
+    line["furniture"][0]["symmetry"] = -2;
+    EXPECT_EQ(refusal(line), "/furniture/0/symmetry: negative");
+    EXPECT_EQ(refusal(nlohmann::json::array()), "/: missing \"clusters\"");
+    EXPECT_EQ(refusal(good), "");
+}
+
+}  // namespace
+}  // namespace vpod::cli

@@ -1,0 +1,332 @@
+#include "vpod/batch.hpp"
+
+#include "vpod/io/error.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace vpod::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string lower(std::string text) {
+    std::transform(text.begin(), text.end(), text.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return text;
+}
+
+bool ends_with_any(const std::string& name, const std::vector<std::string>& suffixes) {
+    return std::any_of(suffixes.begin(), suffixes.end(),
+                       [&](const std::string& suffix) { return name.ends_with(lower(suffix)); });
+}
+
+std::string_view trim(std::string_view text) {
+    const auto first = text.find_first_not_of(" \t\r");
+    if (first == std::string_view::npos) return {};
+    return text.substr(first, text.find_last_not_of(" \t\r") - first + 1);
+}
+
+std::string errno_text() { return std::strerror(errno); }
+
+/// Keeps a quoted line short enough for an error message.
+std::string excerpt(const std::string& line) {
+    constexpr std::size_t kMax = 80;
+    return line.size() <= kMax ? line : line.substr(0, kMax) + "...";
+}
+
+/// Cuts a torn last line (no newline) off a results file, so appended lines start on a line of
+/// their own. Reads backwards from the end in blocks until it finds a newline.
+void drop_torn_tail(int fd, const fs::path& path) {
+    struct stat info {};
+    if (::fstat(fd, &info) != 0) throw IoError(path, errno_text());
+    off_t end = info.st_size;
+    char block[4096];
+    while (end > 0) {
+        const off_t begin = std::max<off_t>(0, end - static_cast<off_t>(sizeof block));
+        const auto want = static_cast<std::size_t>(end - begin);
+        if (::pread(fd, block, want, begin) != static_cast<ssize_t>(want)) throw IoError(path, "cannot read: " + errno_text());
+        for (std::size_t i = want; i-- > 0;)
+            if (block[i] == '\n') {
+                const off_t keep = begin + static_cast<off_t>(i) + 1;
+                if (keep != info.st_size && ::ftruncate(fd, keep) != 0) throw IoError(path, errno_text());
+                return;
+            }
+        end = begin;
+    }
+    if (info.st_size != 0 && ::ftruncate(fd, 0) != 0) throw IoError(path, errno_text());
+}
+
+std::string duration_text(double seconds) {
+    const auto s = static_cast<long long>(seconds + 0.5);
+    std::ostringstream out;
+    if (s >= 3600)
+        out << s / 3600 << 'h' << (s % 3600) / 60 << 'm';
+    else if (s >= 60)
+        out << s / 60 << 'm' << s % 60 << 's';
+    else
+        out << s << 's';
+    return out.str();
+}
+
+/// The progress of one run_batch call, reported from the worker threads under one mutex.
+class Progress {
+public:
+    Progress(const ProgressSink& sink, std::size_t total) : sink_(sink), total_(total) {}
+
+    void start(std::size_t skipped, int threads) {
+        if (!sink_.out || sink_.terminal) return;
+        *sink_.out << total_ << ' ' << sink_.noun << " to run";
+        if (skipped) *sink_.out << " (" << skipped << " already done)";
+        *sink_.out << ", threads: " << threads << std::endl;
+    }
+
+    void advance(bool item_failed) {
+        if (!sink_.out) return;
+        const std::lock_guard lock(mutex_);
+        ++processed_;
+        failed_ += item_failed ? 1 : 0;
+        const Clock::time_point now = Clock::now();
+        if (sink_.terminal) {
+            // Redrawing for every item would flood a terminal with thousands of fast items.
+            if (now - last_report_ < std::chrono::milliseconds(100) && processed_ != total_) return;
+            *sink_.out << '\r' << bar() << status(now) << "   " << std::flush;
+        } else {
+            // A line per 10 % keeps short runs readable; the 10 s rule keeps long ones alive in a log.
+            const std::size_t step = processed_ * 10 / total_;
+            if (step == last_step_ && now - last_report_ < std::chrono::seconds(10)) return;
+            last_step_ = step;
+            *sink_.out << status(now) << std::endl;
+        }
+        last_report_ = now;
+    }
+
+    void finish() {
+        if (sink_.out && sink_.terminal && processed_ > 0) *sink_.out << '\n' << std::flush;
+    }
+
+private:
+    std::string bar() const {
+        constexpr std::size_t kWidth = 30;
+        const std::size_t filled = processed_ * kWidth / total_;
+        return '[' + std::string(filled, '#') + std::string(kWidth - filled, '.') + "] ";
+    }
+
+    std::string status(Clock::time_point now) const {
+        const double elapsed = std::chrono::duration<double>(now - start_).count();
+        std::ostringstream out;
+        out << processed_ << '/' << total_ << ' ' << sink_.noun << " (" << processed_ * 100 / total_ << " %)";
+        if (failed_) out << ", " << failed_ << " failed";
+        if (elapsed > 0) {
+            const double rate = static_cast<double>(processed_) / elapsed;
+            out.precision(rate < 10 ? 2 : 0);
+            out << std::fixed << ", " << rate << ' ' << sink_.noun << "/s, ETA "
+                << duration_text(static_cast<double>(total_ - processed_) / rate);
+        }
+        return out.str();
+    }
+
+    const ProgressSink& sink_;
+    const std::size_t total_;
+    const Clock::time_point start_ = Clock::now();
+    std::mutex mutex_;
+    std::size_t processed_ = 0;
+    std::size_t failed_ = 0;
+    std::size_t last_step_ = 0;
+    Clock::time_point last_report_ = start_;
+};
+
+}  // namespace
+
+std::vector<BatchItem> list_directory(const fs::path& dir, const std::vector<std::string>& suffixes,
+                                      const std::vector<std::string>& excluded_suffixes) {
+    std::error_code error;
+    if (!fs::is_directory(dir, error)) throw IoError(dir, fs::exists(dir, error) ? "not a directory" : "no such directory");
+    std::vector<BatchItem> items;
+    fs::directory_iterator it(dir, error);
+    for (; !error && it != fs::directory_iterator(); it.increment(error)) {
+        // A broken link or a vanished file is not a scan; only a failing listing is an error.
+        std::error_code ignored;
+        if (!it->is_regular_file(ignored)) continue;
+        const std::string name = lower(it->path().filename().string());
+        if (ends_with_any(name, suffixes) && !ends_with_any(name, excluded_suffixes))
+            items.push_back({it->path().filename().generic_string(), it->path()});
+    }
+    if (error) throw IoError(dir, "cannot list: " + error.message());
+    std::sort(items.begin(), items.end(), [](const BatchItem& a, const BatchItem& b) { return a.key < b.key; });
+    return items;
+}
+
+std::vector<BatchItem> read_manifest(const fs::path& manifest) {
+    std::ifstream in(manifest);
+    if (!in) throw IoError(manifest, "cannot open: " + errno_text());
+    std::vector<BatchItem> items;
+    std::unordered_set<std::string> keys;
+    std::string line;
+    for (std::size_t number = 1; std::getline(in, line); ++number) {
+        const std::string_view entry = trim(line);
+        if (entry.empty() || entry.front() == '#') continue;
+        const fs::path path(entry);
+        std::string key = path.lexically_normal().generic_string();
+        if (!keys.insert(key).second)
+            throw IoError(manifest, "line " + std::to_string(number) + ": " + key + " is listed twice");
+        items.push_back({std::move(key), path.is_absolute() ? path : manifest.parent_path() / path});
+    }
+    if (in.bad()) throw IoError(manifest, "cannot read: " + errno_text());
+    return items;
+}
+
+Shard parse_shard(std::string_view text) {
+    const auto invalid = [&] {
+        return std::invalid_argument("shard \"" + std::string(text) +
+                                     "\": expected I/N with 0 <= I < N (0-based), e.g. 0/8");
+    };
+    const auto slash = text.find('/');
+    if (slash == std::string_view::npos) throw invalid();
+    const auto number = [&](std::string_view digits) {
+        std::size_t value = 0;
+        const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+        if (digits.empty() || error != std::errc() || end != digits.data() + digits.size()) throw invalid();
+        return value;
+    };
+    const Shard shard{number(text.substr(0, slash)), number(text.substr(slash + 1))};
+    if (shard.index >= shard.count) throw invalid();
+    return shard;
+}
+
+std::vector<BatchItem> shard_slice(std::span<const BatchItem> items, Shard shard) {
+    if (shard.index >= shard.count) throw std::invalid_argument("shard_slice: index must be below count");
+    std::vector<BatchItem> slice;
+    for (std::size_t k = shard.index; k < items.size(); k += shard.count) slice.push_back(items[k]);
+    return slice;
+}
+
+ResultsWriter::ResultsWriter(const fs::path& path, Mode mode) : path_(path) {
+    const int flags = O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC | (mode == Mode::replace ? O_TRUNC : 0);
+    fd_ = ::open(path.c_str(), flags, 0644);
+    if (fd_ < 0) throw IoError(path, "cannot open for writing: " + errno_text());
+    if (mode == Mode::append) {
+        try {
+            drop_torn_tail(fd_, path);
+        } catch (...) {
+            ::close(fd_);
+            throw;
+        }
+    }
+}
+
+ResultsWriter::~ResultsWriter() { ::close(fd_); }
+
+void ResultsWriter::write(const json& line) {
+    // Error messages may quote file names that are not UTF-8; replace rather than throw.
+    const std::string text = line.dump(-1, ' ', false, json::error_handler_t::replace) + '\n';
+    const std::lock_guard lock(mutex_);
+    // One write(2) in the normal case; a partial write (a signal, a full disk) continues here.
+    for (std::size_t written = 0; written < text.size();) {
+        const ssize_t n = ::write(fd_, text.data() + written, text.size() - written);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) throw IoError(path_, "cannot write: " + errno_text());
+        written += static_cast<std::size_t>(n);
+    }
+}
+
+void for_each_result(const fs::path& results, const std::function<void(const json&)>& visit) {
+    std::ifstream in(results, std::ios::binary);
+    if (!in) throw IoError(results, "cannot open: " + errno_text());
+    std::string line;
+    for (std::size_t number = 1; std::getline(in, line); ++number) {
+        // getline stops at the end of the file without a newline only on a torn last line.
+        if (in.eof()) break;
+        if (trim(line).empty()) continue;
+        json value = json::parse(line, nullptr, false);
+        if (!value.is_object()) throw IoError(results, "line " + std::to_string(number) + ": not a JSON object");
+        visit(value);
+    }
+    if (in.bad()) throw IoError(results, "cannot read: " + errno_text());
+}
+
+std::unordered_set<std::string> done_items(const fs::path& results) {
+    std::unordered_set<std::string> done;
+    std::error_code error;
+    if (!fs::exists(results, error)) return done;
+    for_each_result(results, [&](const json& line) {
+        const auto item = line.find("item");
+        if (item == line.end() || !item->is_string())
+            throw IoError(results, "a line has no \"item\" string: " + excerpt(line.dump()));
+        done.insert(item->get<std::string>());
+    });
+    return done;
+}
+
+ProgressSink stderr_progress(std::string noun) { return {&std::cerr, ::isatty(2) == 1, std::move(noun)}; }
+
+BatchCounts run_batch(std::span<const BatchItem> items, const WorkFunction& work, const fs::path& results,
+                      const BatchOptions& options) {
+    if (options.threads < 0) throw std::invalid_argument("run_batch: threads must be 0 (all cores) or more");
+    const std::unordered_set<std::string> done =
+        options.resume ? done_items(results) : std::unordered_set<std::string>{};
+    ResultsWriter writer(results, options.resume ? ResultsWriter::Mode::append : ResultsWriter::Mode::replace);
+
+    BatchCounts counts;
+    counts.skipped = static_cast<std::size_t>(
+        std::count_if(items.begin(), items.end(), [&](const BatchItem& item) { return done.contains(item.key); }));
+    tbb::task_arena arena(options.threads == 0 ? tbb::task_arena::automatic : options.threads);
+    Progress progress(options.progress, items.size() - counts.skipped);
+    progress.start(counts.skipped, arena.max_concurrency());
+
+    std::atomic<std::size_t> succeeded = 0;
+    std::atomic<std::size_t> failed = 0;
+    const auto run_one = [&](const BatchItem& item) {
+        json line;
+        try {
+            line = work(item);
+            if (!line.is_object())
+                line = {{"error", std::string("the work function returned ") + line.type_name() + ", not an object"}};
+        } catch (const std::exception& e) {
+            line = {{"error", e.what()}};
+        }
+        line["item"] = item.key;
+        // Outside the try: a results file that cannot be written stops the run.
+        writer.write(line);
+        const bool item_failed = line.contains("error");
+        (item_failed ? failed : succeeded).fetch_add(1, std::memory_order_relaxed);
+        progress.advance(item_failed);
+    };
+    arena.execute([&] {
+        // Items (scans) take milliseconds to seconds each and vary a lot, so one item per task
+        // balances best and the task overhead is negligible.
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, items.size(), 1),
+            [&](const tbb::blocked_range<std::size_t>& range) {
+                for (std::size_t k = range.begin(); k != range.end(); ++k)
+                    if (!done.contains(items[k].key)) run_one(items[k]);
+            },
+            tbb::simple_partitioner());
+    });
+    progress.finish();
+    counts.done = succeeded;
+    counts.failed = failed;
+    return counts;
+}
+
+}  // namespace vpod::cli

@@ -1,0 +1,436 @@
+// vpod eval --scenes DIR | --manifest FILE --db db.vpod --out OUT [--threads N] [--resume]
+// [--shard I/N]; vpod eval merge OUT... --out MERGED: the paper's ROC experiment (V, Fig. 7) as a
+// batch job. Each scan's line in OUT/results.jsonl holds its clusters' records (evaluation.hpp),
+// from which roc.csv, summary.json, roc.svg/png and report.md are made, so merging shards needs
+// no rescan.
+
+#include "commands.hpp"
+
+#include "vpod/batch.hpp"
+#include "vpod/eval_record.hpp"
+#include "vpod/roc_plot.hpp"
+
+#include "vpod/engine/database_file.hpp"
+#include "vpod/engine/detector.hpp"
+#include "vpod/engine/evaluation.hpp"
+#include "vpod/io/atomic_file.hpp"
+#include "vpod/io/cloud_io.hpp"
+#include "vpod/io/error.hpp"
+#include "vpod/scanner/scene.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace vpod::cli {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+/// Exit status of a run in which some scans failed: this plus their number, at most 100.
+constexpr int kFailedScansBase = 10;
+constexpr int kMaxFailedScansStatus = 100;
+
+struct EvalOptions {
+    std::string scenes, manifest, db, out, shard;
+    int threads = 0;
+    bool resume = false;
+};
+
+struct MergeOptions {
+    std::vector<std::string> shards;
+    std::string out;
+};
+
+/// Heading symmetry of a builtin type (TruthObject::symmetry): round ones have no front, a
+/// rectangular table has two; meshes and everything else one.
+int symmetry_of(const std::string& type) {
+    if (type == "round_table" || type == "stool") return 0;
+    if (type == "four_leg_table") return 2;
+    return 1;
+}
+
+constexpr float kRadPerDeg = static_cast<float>(std::numbers::pi / 180);
+
+/// A scan with its label field and its ground truth.
+struct TruthScan {
+    PointCloud cloud;
+    std::vector<TruthObject> objects;
+};
+
+json read_json_file(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path, "cannot open");
+    try {
+        return json::parse(in);
+    } catch (const json::exception& error) {
+        throw IoError(path, std::string("not JSON: ") + error.what());
+    }
+}
+
+/// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed).
+TruthScan scan_scene_file(const fs::path& path) {
+    const scanner::LoadedScene loaded = scanner::load_scene(path);
+    TruthScan scan{scanner::scan(scanner::ScanWorld(loaded.world, loaded.scene.floor), loaded.scene.sensor).cloud, {}};
+    for (std::size_t i = 0; i < loaded.scene.objects.size(); ++i) {
+        const scanner::SceneObject& object = loaded.scene.objects[i];
+        const auto* builtin = std::get_if<scanner::BuiltinSource>(&object.source);
+        scan.objects.push_back({static_cast<std::uint32_t>(i + 1), std::string(scanner::class_name(object.object_class)),
+                                {object.position, object.yaw_deg * kRadPerDeg},
+                                builtin ? symmetry_of(builtin->type) : 1});
+    }
+    return scan;
+}
+
+}  // namespace
+
+std::vector<TruthObject> read_truth_objects(const fs::path& truth_path) {
+    const json truth = read_json_file(truth_path);
+    std::vector<TruthObject> objects;
+    try {
+        for (const json& object : truth.at("objects")) {
+            const json& p = object.at("position");
+            objects.push_back({object.at("id").get<std::uint32_t>(), object.at("class").get<std::string>(),
+                               {{p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>()},
+                                object.at("yaw_deg").get<float>() * kRadPerDeg},
+                               symmetry_of(object.at("type").get<std::string>())});
+        }
+    } catch (const json::exception& error) {
+        throw IoError(truth_path, std::string("not a vpod ground truth: ") + error.what());
+    }
+    return objects;
+}
+
+namespace {
+
+/// A PCD or PLY with a label field, and the .gt.json `vpod scan` wrote beside it.
+TruthScan read_scan_file(const fs::path& path) {
+    TruthScan scan{read_cloud(path), {}};
+    if (!scan.cloud.has_label()) throw IoError(path, "no label field (`vpod scan` writes one)");
+    scan.objects = read_truth_objects(ground_truth_path(path));
+    return scan;
+}
+
+// ---- the report ----
+
+struct Outcome {
+    EvaluationSummary summary;
+    std::vector<std::string> failed;  ///< "item: error", sorted
+};
+
+/// Streams the results files into one summary. An item in two files (overlapping shards) is an
+/// error: its scan would count twice.
+Outcome read_results(const std::vector<fs::path>& files) {
+    RocAccumulator accumulator;
+    Outcome outcome;
+    std::set<std::string> seen;
+    for (const fs::path& file : files)
+        for_each_result(file, [&](const json& line) {
+            const std::string item = line.value("item", std::string());
+            if (!seen.insert(item).second) throw IoError(file, "item '" + item + "' is in an earlier results file too");
+            if (line.contains("error")) {
+                outcome.failed.push_back(item + ": " + line["error"].get<std::string>());
+                return;
+            }
+            try {
+                accumulator.add(scan_record_from_json(line));
+            } catch (const std::invalid_argument& error) {
+                throw IoError(file, "item '" + item + "': not an evaluation record: " + error.what());
+            }
+        });
+    std::sort(outcome.failed.begin(), outcome.failed.end());
+    outcome.summary = accumulator.summary();
+    return outcome;
+}
+
+std::string format(const char* pattern, double a, double b = 0, double c = 0, double d = 0) {
+    char text[256];
+    std::snprintf(text, sizeof text, pattern, a, b, c, d);
+    return text;
+}
+
+std::string roc_csv(const EvaluationSummary& summary) {
+    std::string csv = "method,threshold,true_positives,false_positives,positives,negatives,tpr,fpr\n";
+    for (std::size_t m = 0; m < kMethods; ++m)
+        for (const vpod::RocPoint& p : summary.methods[m].roc) {
+            char line[256];
+            std::snprintf(line, sizeof line, "%s,%.9g,%zu,%zu,%zu,%zu,%.6f,%.6f\n",
+                          std::string(method_name(static_cast<Method>(m))).c_str(), static_cast<double>(p.threshold),
+                          p.true_positives, p.false_positives, summary.furniture_clusters, summary.other_clusters, p.tpr,
+                          p.fpr);
+            csv += line;
+        }
+    return csv;
+}
+
+json summary_json(const Outcome& outcome) {
+    const EvaluationSummary& s = outcome.summary;
+    json methods = json::object();
+    for (std::size_t m = 0; m < kMethods; ++m) {
+        const MethodSummary& x = s.methods[m];
+        methods[std::string(method_name(static_cast<Method>(m)))] = {{"best_tpr", x.best_tpr},
+                                                                      {"fpr_at_best_tpr", x.fpr_at_best_tpr},
+                                                                      {"threshold_at_best_tpr", x.threshold_at_best_tpr},
+                                                                      {"tpr_at_fpr_5", x.tpr_at_fpr_5},
+                                                                      {"auc", x.auc}};
+    }
+    json objects = json::object();
+    for (const Method m : {Method::vpod, Method::vpod_two_way}) {
+        const ObjectLevel& level = s.objects[static_cast<std::size_t>(m)];
+        objects[std::string(method_name(m))] = {
+            {"found", level.found},
+            {"with_pose", level.with_pose},
+            {"recall", level.with_pose ? json(static_cast<double>(level.found) / static_cast<double>(level.with_pose))
+                                       : json(nullptr)}};
+    }
+    return {{"methods", std::move(methods)},
+            {"max_possible_tpr", s.max_possible_tpr},
+            {"scans", s.scans},
+            {"failed_scans", outcome.failed.size()},
+            {"clusters", {{"furniture", s.furniture_clusters}, {"other", s.other_clusters}}},
+            {"furniture_objects", {{"seen", s.furniture_seen}, {"with_own_cluster", s.furniture_with_own_cluster}}},
+            {"objects_found", std::move(objects)}};
+}
+
+void write_figure(const EvaluationSummary& s, const fs::path& out) {
+    const auto curve = [&](Method m, const char* label, std::uint32_t rgb, Dash dash) {
+        RocCurve c{label, {rgb, dash, 2.0}, {{0, 0}}};
+        for (const vpod::RocPoint& p : s.methods[static_cast<std::size_t>(m)].roc) c.points.push_back({p.fpr, p.tpr});
+        return c;
+    };
+    const std::optional<double> line = s.furniture_seen ? std::optional<double>(s.max_possible_tpr) : std::nullopt;
+    const std::vector<RocPanel> panels{
+        {"(a) VFH: full models, with and without prefilter",
+         {curve(Method::vfh_full, "VFH full models", 0x1f77b4, Dash::solid),
+          curve(Method::vfh_full_prefilter, "VFH full + prefilter", 0xff7f0e, Dash::dash_dot)},
+         line, "best possible"},
+        {"(b) VFH: partial models vs full (both prefiltered)",
+         {curve(Method::vfh_full_prefilter, "VFH full + prefilter", 0xff7f0e, Dash::dash_dot),
+          curve(Method::vfh_partial, "VFH full + partial", 0x2ca02c, Dash::solid)},
+         line, "best possible"},
+        {"(c) VPOD vs VFH full models",
+         {curve(Method::vfh_full, "VFH full models", 0x1f77b4, Dash::solid),
+          curve(Method::vpod, "VPOD one-way", 0xd62728, Dash::solid),
+          curve(Method::vpod_two_way, "VPOD two-way", 0x9467bd, Dash::dotted)},
+         line, "best possible"}};
+    write_roc_figure(panels, out / "roc.svg", out / "roc.png");
+}
+
+std::string percent(double rate) { return format("%.1f %%", 100 * rate); }
+
+std::string report_md(const Outcome& outcome) {
+    const EvaluationSummary& s = outcome.summary;
+    const auto& m = s.methods;
+    const MethodSummary& full = m[static_cast<std::size_t>(Method::vfh_full)];
+    const MethodSummary& partial = m[static_cast<std::size_t>(Method::vfh_partial)];
+    const MethodSummary& vpod1 = m[static_cast<std::size_t>(Method::vpod)];
+    const MethodSummary& vpod2 = m[static_cast<std::size_t>(Method::vpod_two_way)];
+    const double best = s.max_possible_tpr;
+    std::ostringstream r;
+    r << "# VPOD evaluation\n\n"
+      << s.scans << " scans (" << outcome.failed.size() << " failed), " << s.furniture_clusters << " furniture and "
+      << s.other_clusters << " other clusters; " << s.furniture_seen << " chairs and tables seen, "
+      << s.furniture_with_own_cluster << " with a cluster of their own: the best possible TPR (dashed line) is "
+      << percent(s.max_possible_tpr) << ".\n\n"
+      << "![ROC](roc.svg)\n\n"
+      << "| method | best TPR | FPR at best TPR | TPR at 5 % FPR | AUC |\n|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < kMethods; ++i)
+        r << "| " << method_name(static_cast<Method>(i)) << " | " << percent(m[i].best_tpr) << " | "
+          << percent(m[i].fpr_at_best_tpr) << " | " << percent(m[i].tpr_at_fpr_5) << " | " << format("%.3f", m[i].auc)
+          << " |\n";
+    const ObjectLevel& objects = s.objects[static_cast<std::size_t>(Method::vpod_two_way)];
+    r << "\nObject level (VPOD two-way at the detector's operating point, pose within 15 cm and 20 deg): ";
+    if (objects.with_pose)
+        r << objects.found << " of " << objects.with_pose << " chairs and tables found.\n";
+    else
+        r << "not available (the database's full models carry no object pose: rebuild it with this version).\n";
+
+    const MethodSummary& prefiltered = m[static_cast<std::size_t>(Method::vfh_full_prefilter)];
+    r << "\n## Ours beside the paper's (V-A, Fig. 7)\n\n| claim | paper | ours |\n|---|---|---|\n"
+      << "| VPOD: best TPR, and the FPR there | every classifiable cluster (the dashed line) at 1.3 % | "
+      << percent(vpod1.best_tpr) << " at " << percent(vpod1.fpr_at_best_tpr) << " (two-way: " << percent(vpod2.best_tpr)
+      << " at " << percent(vpod2.fpr_at_best_tpr) << "); dashed line " << percent(best) << " |\n"
+      << "| VFH full models, TPR at 5 % FPR | about 70 % | " << percent(full.tpr_at_fpr_5) << " |\n"
+      << "| VFH full models short of the best TPR even above 40 % FPR | yes | best " << percent(full.best_tpr)
+      << " at " << percent(full.fpr_at_best_tpr) << " |\n"
+      << "| VFH partial models: best TPR, FPR there below full-model VFH's by | every cluster, 23 points | "
+      << percent(partial.best_tpr) << ", " << format("%+.1f", 100 * (full.fpr_at_best_tpr - partial.fpr_at_best_tpr))
+      << " points (" << format("%+.1f", 100 * (prefiltered.fpr_at_best_tpr - partial.fpr_at_best_tpr))
+      << " against prefiltered full models) |\n";
+
+    r << "\n## Where ours differ, and why\n\n";
+    if (vpod1.best_tpr + 0.05 < best || vpod2.best_tpr + 0.05 < best)
+        r << "- **VPOD stays far below the dashed line.** The default database holds one reference chair and one "
+             "reference table (data/reference); data/office30's furniture are other types (office chair, stool, "
+             "armchair, desk, round table). The paper's scenes had unseen types too, but mostly the modelled chair "
+             "and table. A candidate is verified only when the mapped reference model explains the scan (one-way "
+             "score >= 0.6, two-way >= 0.5, at least 100 unoccluded points): an unseen type rarely does, so VPOD keeps "
+             "its low FPR and loses recall.\n";
+    if (vpod1.fpr_at_best_tpr == 0 && vpod1.best_tpr > 0)
+        r << "- VPOD's curves run up the TPR axis of panel (c): no non-furniture cluster is verified at any "
+             "threshold.\n";
+    if (full.best_tpr + 0.05 < best)
+        r << "- **Plain VFH never reaches the dashed line either**, at any threshold: for the other furniture "
+             "clusters the nearest entry is of the other class (a chair nearest a table model, or a table nearest a "
+             "chair model) or the cluster is too sparse for a VFH. Partial models cannot help there, so "
+             "they do not classify every cluster as the paper's did.\n";
+    if (full.tpr_at_fpr_5 + 0.1 < 0.70)
+        r << "- **Full-model VFH is weaker than the paper's at 5 % FPR.** No cluster here is of a modelled type, "
+             "so the distances of true furniture overlap those of clutter (boxes, shelves, bins, boards) far more "
+             "than a chair's distance to scans of itself would.\n";
+    if (best < 1)
+        r << "- **The dashed line is below 100 %**: " << s.furniture_seen - s.furniture_with_own_cluster
+          << " chairs and tables have no cluster of their own (merged with a neighbour, a chair pushed under a "
+             "table, or with a wall). TPR counts clusters and the dashed line objects, so a table split into top "
+             "and legs counts twice in the TPR and once in the line.\n";
+    r << "- Every method is scored on the same clusters: all the segmentation found, the prefilter's drops "
+         "included (unclassified for the prefiltered methods).\n";
+    if (!outcome.failed.empty()) {
+        r << "\n## Failed scans\n\n";
+        for (const std::string& failure : outcome.failed) r << "- " << failure << "\n";
+    }
+    return r.str();
+}
+
+/// Writes every output of OUT from the results files; returns the number of failed scans.
+std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& out) {
+    const Outcome outcome = read_results(results);
+    write_file_atomically(out / "roc.csv", roc_csv(outcome.summary));
+    write_file_atomically(out / "summary.json", summary_json(outcome).dump(2) + "\n");
+    write_figure(outcome.summary, out);
+    write_file_atomically(out / "report.md", report_md(outcome));
+    const EvaluationSummary& s = outcome.summary;
+    std::printf("%zu scans (%zu failed), %zu furniture / %zu other clusters, best possible TPR %.3f\n", s.scans,
+                outcome.failed.size(), s.furniture_clusters, s.other_clusters, s.max_possible_tpr);
+    for (std::size_t m = 0; m < kMethods; ++m)
+        std::printf("  %-19s best TPR %.3f at FPR %.3f, TPR at 5%% FPR %.3f, AUC %.3f\n",
+                    std::string(method_name(static_cast<Method>(m))).c_str(), s.methods[m].best_tpr,
+                    s.methods[m].fpr_at_best_tpr, s.methods[m].tpr_at_fpr_5, s.methods[m].auc);
+    std::printf("wrote %s/{roc.csv,summary.json,roc.svg,roc.png,report.md}\n", out.string().c_str());
+    return outcome.failed.size();
+}
+
+/// Ends the command with kFailedScansBase + the number of failed scans (capped), once everything
+/// is written: main() returns a CLI::RuntimeError's code as the exit status.
+void exit_for_failures(std::size_t failed) {
+    if (failed == 0) return;
+    throw CLI::RuntimeError(kFailedScansBase + static_cast<int>(std::min<std::size_t>(failed, kMaxFailedScansStatus)));
+}
+
+void create_folder(const fs::path& dir) {
+    std::error_code error;
+    fs::create_directories(dir, error);
+    if (error) throw IoError(dir, "cannot create the folder: " + error.message());
+}
+
+void run_eval(const EvalOptions& options) {
+    if (options.scenes.empty() == options.manifest.empty())
+        throw CLI::ValidationError("eval", "give exactly one of --scenes DIR and --manifest FILE");
+    std::vector<BatchItem> items;
+    if (!options.manifest.empty()) {
+        items = read_manifest(options.manifest);
+    } else {
+        // Scans when the folder has any (a .pcd/.ply beside its .gt.json), else scene files.
+        items = list_directory(options.scenes, {".pcd", ".ply"});
+        if (items.empty()) items = list_directory(options.scenes, {".json"}, {".gt.json"});
+        if (items.empty()) throw IoError(options.scenes, "no scans (.pcd, .ply) or scene files (.json) here");
+    }
+    Shard shard;
+    try {
+        if (!options.shard.empty()) shard = parse_shard(options.shard);
+    } catch (const std::invalid_argument& error) {
+        throw CLI::ValidationError("--shard", error.what());
+    }
+    items = shard_slice(items, shard);
+
+    DetectorConfig config;
+    config.report_prefiltered = true;
+    std::unique_ptr<Detector> detector;
+    try {
+        detector = std::make_unique<Detector>(load_database(options.db), config);
+    } catch (const std::invalid_argument& error) {
+        throw IoError(options.db, error.what());
+    }
+    const fs::path out = options.out;
+    create_folder(out);
+    const fs::path results = out / "results.jsonl";
+
+    const auto start = std::chrono::steady_clock::now();
+    const WorkFunction work = [&](const BatchItem& item) {
+        const std::string extension = item.path.extension().string();
+        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path) : read_scan_file(item.path);
+        const Viewpoint& v = scan.cloud.viewpoint;
+        const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
+        const DetectionResult result = detector->detect(scan.cloud.points, pose);
+        json line = scan_record_json(make_scan_record(*detector, result, scan.cloud.label, scan.objects));
+        line["clusters_found"] = result.clusters_found;
+        line["segmented_points"] = result.segmented_points;
+        return line;
+    };
+    BatchOptions batch;
+    batch.threads = options.threads;
+    batch.resume = options.resume;
+    batch.progress = stderr_progress("scans");
+    const BatchCounts counts = run_batch(items, work, results, batch);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("shard %zu/%zu: %zu scans done, %zu failed, %zu skipped (resume) in %.1f s (%.2f scans/s)\n", shard.index,
+                shard.count, counts.done, counts.failed, counts.skipped, seconds,
+                seconds > 0 ? static_cast<double>(counts.done + counts.failed) / seconds : 0.0);
+    exit_for_failures(write_outputs({results}, out));
+}
+
+void run_merge(const MergeOptions& options) {
+    std::vector<fs::path> results;
+    for (const std::string& shard : options.shards) results.push_back(fs::path(shard) / "results.jsonl");
+    create_folder(options.out);
+    exit_for_failures(write_outputs(results, options.out));
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+    auto options = std::make_shared<EvalOptions>();
+    CLI::App* eval = app.add_subcommand(
+        "eval", "The paper's ROC experiment over many scans: VFH, VFH + partial models and VPOD against ground truth");
+    eval->add_option("--scenes", options->scenes,
+                     "Folder of scans (.pcd/.ply, each with its .gt.json) or, when it has none, scene files (.json), "
+                     "scanned in memory");
+    eval->add_option("--manifest", options->manifest,
+                     "Instead of --scenes: a file listing scans or scene files, one per line, relative to it");
+    eval->add_option("--db", options->db, "Model database (.vpod, from `vpod db build`)");
+    eval->add_option("--out", options->out, "Folder for results.jsonl, roc.csv, summary.json, roc.svg/png, report.md");
+    eval->add_option("--threads", options->threads, "Worker threads (0: all cores)")->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
+    eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
+    eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
+
+    auto merge = std::make_shared<MergeOptions>();
+    CLI::App* m = eval->add_subcommand("merge", "Combine the results of shard folders into one report");
+    m->add_option("SHARDS", merge->shards, "Output folders of `vpod eval --shard`")->required();
+    m->add_option("--out", merge->out, "Folder for the combined roc.csv, summary.json, roc.svg/png, report.md")
+        ->required();
+    m->callback([merge] { run_merge(*merge); });
+
+    eval->callback([options, m] {
+        if (m->parsed()) return;
+        if (options->db.empty() || options->out.empty())
+            throw CLI::ValidationError("eval", "--db and --out are required");
+        run_eval(*options);
+    });
+}
+
+}  // namespace vpod::cli

@@ -1,0 +1,158 @@
+#include "vpod/eval_record.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace vpod::cli {
+namespace {
+
+using nlohmann::json;
+
+json nearest_json(const std::optional<NearestModel>& nearest) {
+    return nearest ? json::array({nearest->distance, nearest->object_class}) : json(nullptr);
+}
+
+/// The reader's position, for messages: "/clusters/3/candidates/0".
+struct Reader {
+    std::string where;
+
+    [[noreturn]] void fail(const std::string& problem) const {
+        throw std::invalid_argument((where.empty() ? "/" : where) + ": " + problem);
+    }
+
+    Reader at(const std::string& key) const { return {where + "/" + key}; }
+    Reader at(std::size_t index) const { return {where + "/" + std::to_string(index)}; }
+
+    const json& get(const json& parent, const std::string& key) const {
+        if (!parent.is_object() || !parent.contains(key)) fail("missing \"" + key + "\"");
+        return parent[key];
+    }
+    const json& get(const json& parent, std::size_t index) const {
+        if (!parent.is_array() || index >= parent.size()) fail("missing element " + std::to_string(index));
+        return parent[index];
+    }
+    template <class T>
+    T value(const json& v) const {
+        try {
+            return v.get<T>();
+        } catch (const json::exception&) {
+            fail("wrong type (" + std::string(v.type_name()) + ")");
+        }
+    }
+    double finite(const json& v) const {
+        if (!v.is_number()) fail("not a number");
+        const double d = v.get<double>();
+        if (!std::isfinite(d)) fail("not finite");
+        return d;
+    }
+    float distance(const json& v) const {
+        const double d = finite(v);
+        if (d < 0 || d > std::numeric_limits<float>::max()) fail("not a distance >= 0");
+        return static_cast<float>(d);
+    }
+    const json& array(const json& v) const {
+        if (!v.is_array()) fail("not an array");
+        return v;
+    }
+};
+
+std::optional<NearestModel> nearest_from(const Reader& r, const json& value) {
+    if (value.is_null()) return std::nullopt;
+    return NearestModel{r.at(0).distance(r.get(value, 0)), r.at(1).value<std::string>(r.get(value, 1))};
+}
+
+FloorPose pose_from(const Reader& r, const json& position, const json& yaw) {
+    FloorPose pose;
+    for (std::size_t a = 0; a < 3; ++a) pose.position[static_cast<Eigen::Index>(a)] = static_cast<float>(r.at(a).finite(r.get(position, a)));
+    pose.yaw_rad = static_cast<float>(r.finite(yaw));
+    return pose;
+}
+
+}  // namespace
+
+json scan_record_json(const ScanRecord& record) {
+    json clusters = json::array();
+    for (const ClusterRecord& c : record.clusters) {
+        json candidates = json::array();
+        for (const CandidateRecord& k : c.candidates) {
+            const json pose = k.object_pose ? json::array({k.object_pose->position.x(), k.object_pose->position.y(),
+                                                           k.object_pose->position.z(), k.object_pose->yaw_rad})
+                                            : json(nullptr);
+            candidates.push_back({k.vfh_distance, k.object_class, k.one_way, k.two_way, k.score, k.two_way_score, pose});
+        }
+        clusters.push_back({{"cluster", c.cluster},
+                            {"points", c.points},
+                            {"object", c.truth.object},
+                            {"share", c.truth.share},
+                            {"truth", c.truth.furniture_class ? json(*c.truth.furniture_class) : json(nullptr)},
+                            {"kept", c.kept},
+                            {"full", nearest_json(c.nearest_full)},
+                            {"any", nearest_json(c.nearest_any)},
+                            {"candidates", std::move(candidates)}});
+    }
+    json furniture = json::array();
+    for (const SeenFurniture& f : record.furniture) {
+        const FloorPose& pose = f.object.pose;
+        furniture.push_back({{"id", f.object.label},
+                             {"class", f.object.object_class},
+                             {"position", {pose.position.x(), pose.position.y(), pose.position.z()}},
+                             {"yaw_rad", pose.yaw_rad},
+                             {"symmetry", f.object.symmetry},
+                             {"own_cluster", f.own_cluster}});
+    }
+    return {{"clusters", std::move(clusters)}, {"furniture", std::move(furniture)}};
+}
+
+ScanRecord scan_record_from_json(const json& line) {
+    const Reader root;
+    ScanRecord record;
+    const Reader clusters = root.at("clusters");
+    const json& cluster_list = clusters.array(root.get(line, "clusters"));
+    for (std::size_t i = 0; i < cluster_list.size(); ++i) {
+        const Reader r = clusters.at(i);
+        const json& c = cluster_list[i];
+        ClusterRecord cluster;
+        cluster.cluster = r.at("cluster").value<std::uint32_t>(r.get(c, "cluster"));
+        cluster.points = r.at("points").value<std::uint32_t>(r.get(c, "points"));
+        cluster.truth.object = r.at("object").value<std::uint32_t>(r.get(c, "object"));
+        cluster.truth.share = r.at("share").finite(r.get(c, "share"));
+        if (cluster.truth.share < 0 || cluster.truth.share > 1) r.at("share").fail("not in [0, 1]");
+        if (const json& truth = r.get(c, "truth"); !truth.is_null())
+            cluster.truth.furniture_class = r.at("truth").value<std::string>(truth);
+        cluster.kept = r.at("kept").value<bool>(r.get(c, "kept"));
+        cluster.nearest_full = nearest_from(r.at("full"), r.get(c, "full"));
+        cluster.nearest_any = nearest_from(r.at("any"), r.get(c, "any"));
+        const Reader candidates = r.at("candidates");
+        const json& candidate_list = candidates.array(r.get(c, "candidates"));
+        for (std::size_t j = 0; j < candidate_list.size(); ++j) {
+            const Reader k = candidates.at(j);
+            const json& item = candidate_list[j];
+            CandidateRecord candidate{k.at(0).distance(k.get(item, 0)), k.at(1).value<std::string>(k.get(item, 1)),
+                                      k.at(2).value<bool>(k.get(item, 2)),  k.at(3).value<bool>(k.get(item, 3)),
+                                      k.at(4).finite(k.get(item, 4)),       k.at(5).finite(k.get(item, 5))};
+            if (const json& pose = k.get(item, 6); !pose.is_null())
+                candidate.object_pose = pose_from(k.at(6), k.at(6).array(pose), k.at(6).get(pose, 3));
+            cluster.candidates.push_back(std::move(candidate));
+        }
+        record.clusters.push_back(std::move(cluster));
+    }
+    const Reader furniture = root.at("furniture");
+    const json& furniture_list = furniture.array(root.get(line, "furniture"));
+    for (std::size_t i = 0; i < furniture_list.size(); ++i) {
+        const Reader r = furniture.at(i);
+        const json& f = furniture_list[i];
+        SeenFurniture seen;
+        seen.object.label = r.at("id").value<std::uint32_t>(r.get(f, "id"));
+        seen.object.object_class = r.at("class").value<std::string>(r.get(f, "class"));
+        seen.object.pose = pose_from(r.at("position"), r.at("position").array(r.get(f, "position")), r.get(f, "yaw_rad"));
+        seen.object.symmetry = r.at("symmetry").value<int>(r.get(f, "symmetry"));
+        if (seen.object.symmetry < 0) r.at("symmetry").fail("negative");
+        seen.own_cluster = r.at("own_cluster").value<bool>(r.get(f, "own_cluster"));
+        record.furniture.push_back(std::move(seen));
+    }
+    return record;
+}
+
+}  // namespace vpod::cli

@@ -1,0 +1,20 @@
+#pragma once
+// A scan's evaluation record as one results line of `vpod eval` (results.jsonl), and back:
+// `vpod eval merge` rebuilds the report from these lines alone, so reading one is a parser of
+// files from elsewhere and checks every value it accepts.
+
+#include "vpod/engine/evaluation.hpp"
+
+#include <nlohmann/json.hpp>
+
+namespace vpod::cli {
+
+/// {"clusters": [...], "furniture": [...]} (the caller adds "item" and its own keys).
+nlohmann::json scan_record_json(const ScanRecord& record);
+
+/// The record of a line scan_record_json wrote. Throws std::invalid_argument naming the
+/// first bad value (a JSON pointer): a missing key or wrong type, a negative or non-finite
+/// distance, a share outside [0, 1], a non-finite score or pose, a negative symmetry.
+ScanRecord scan_record_from_json(const nlohmann::json& line);
+
+}  // namespace vpod::cli
