@@ -6,58 +6,22 @@
 // clusters kept and the candidates verified. Setup (acquiring and building the database,
 // about 224 scans, and the office scan) runs once, outside the timed loop.
 
+#include "support/detect_setup.hpp"
+
 #include "vpod/engine/detector.hpp"
-#include "vpod/scanner/acquire.hpp"
-#include "vpod/scanner/scene.hpp"
 
 #include <benchmark/benchmark.h>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
-
-#include <filesystem>
-#include <fstream>
-#include <string>
-#include <vector>
 
 namespace {
 
-const std::filesystem::path kData = VPOD_DATA_DIR;
-
-/// `vpod db build --default`'s views: data/reference's chair and table, scanner seed 1.
-vpod::ModelDatabase default_database() {
-    std::vector<vpod::ModelView> views;
-    for (const char* name : {"chair", "table"}) {
-        const std::filesystem::path file = kData / "reference" / (std::string(name) + ".json");
-        std::ifstream in(file);
-        const vpod::scanner::SceneObject object = vpod::scanner::parse_object_spec(nlohmann::json::parse(in), file);
-        for (vpod::scanner::AcquiredView& view :
-             vpod::scanner::acquire(vpod::scanner::object_mesh(object, file, ""), vpod::scanner::AcquireConfig{})) {
-            std::string label = name;
-            label += '_';
-            label += std::to_string(views.size());
-            views.push_back({std::string(vpod::scanner::class_name(object.object_class)), std::move(label),
-                             std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>()});
-        }
-    }
-    return vpod::build_model_database(views);
-}
-
 struct Setup {
-    vpod::Detector detector{default_database()};
-    vpod::Points scan;
-    Eigen::Isometry3f sensor_pose = Eigen::Isometry3f::Identity();
+    vpod::Detector detector{vpod::bench::default_database()};
+    vpod::bench::OfficeScan office = vpod::bench::office_scan();
 };
 
 const Setup& setup() {
-    static const Setup data = [] {
-        Setup s;
-        const vpod::scanner::LoadedScene office = vpod::scanner::load_scene(kData / "office30" / "office_05.json");
-        s.scan = vpod::scanner::scan(vpod::scanner::ScanWorld(office.world, office.scene.floor), office.scene.sensor)
-                     .cloud.points;
-        const vpod::Viewpoint viewpoint = vpod::scanner::sensor_viewpoint(office.scene.sensor);
-        s.sensor_pose = Eigen::Translation3f(viewpoint.origin.cast<float>()) * viewpoint.orientation.cast<float>();
-        return s;
-    }();
+    static const Setup data;
     return data;
 }
 
@@ -66,7 +30,7 @@ void BM_DetectOfficeScan(benchmark::State& state) {
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(0)));
     vpod::DetectionResult result;
     for (auto _ : state) {
-        result = s.detector.detect(s.scan, s.sensor_pose);
+        result = s.detector.detect(s.office.points, s.office.sensor_pose);
         benchmark::DoNotOptimize(result.detections.data());
     }
     const vpod::DetectionTimings& t = result.timing;
@@ -75,7 +39,7 @@ void BM_DetectOfficeScan(benchmark::State& state) {
         candidates += detection.candidates.size();
         classified += detection.object_class.has_value();
     }
-    state.counters["scan_points"] = static_cast<double>(s.scan.cols());
+    state.counters["scan_points"] = static_cast<double>(s.office.points.cols());
     state.counters["clusters_kept"] = static_cast<double>(result.detections.size());
     state.counters["classified"] = static_cast<double>(classified);
     state.counters["candidates"] = static_cast<double>(candidates);

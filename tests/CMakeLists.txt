@@ -37,3 +37,11 @@ if(NOT VPOD_SANITIZE)
       -DVPOD_DATA_DIR=${VPOD_DATA_DIR}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 endif()
+
+# tools/bench-compare (Python 3, standard library only) on hand-written benchmark JSON files.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME bench_compare
+    COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_compare_test.py
+            ${PROJECT_SOURCE_DIR}/tools/bench-compare)
+endif()

@@ -16,6 +16,7 @@
 #include "vpod/kernels/vfh.hpp"
 
 #include "../support/synthetic_office.hpp"
+#include "pcl_cloud.hpp"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/normal_3d_omp.h>
@@ -39,7 +40,8 @@
 namespace {
 
 using vpod::Points;
-using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+using vpod::bench::PclCloud;
+using vpod::bench::to_pcl;
 using PclNormals = pcl::PointCloud<pcl::Normal>;
 
 Points finite_points(const std::string& stem) {
@@ -49,17 +51,6 @@ Points finite_points(const std::string& stem) {
     for (Eigen::Index i = 0; i < all.cols(); ++i)
         if (all.col(i).allFinite()) finite.push_back(static_cast<std::uint32_t>(i));
     return vpod::select_points(all, finite);
-}
-
-PclCloud::Ptr to_pcl(const Points& points) {
-    PclCloud::Ptr cloud(new PclCloud);
-    cloud->resize(static_cast<std::size_t>(points.cols()));
-    for (Eigen::Index i = 0; i < points.cols(); ++i)
-        (*cloud)[static_cast<std::size_t>(i)].getVector3fMap() = points.col(i);
-    cloud->width = static_cast<std::uint32_t>(points.cols());
-    cloud->height = 1;
-    cloud->is_dense = true;
-    return cloud;
 }
 
 PclNormals::Ptr to_pcl_normals(const Eigen::Matrix3Xf& normals) {

@@ -11,6 +11,7 @@
 #include "vpod/kernels/voxel_grid.hpp"
 
 #include "../support/synthetic_office.hpp"
+#include "pcl_cloud.hpp"
 
 #include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/filters/statistical_outlier_removal.h>
@@ -32,7 +33,7 @@
 namespace {
 
 using vpod::Points;
-using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+using vpod::bench::PclCloud;
 
 constexpr float kLeaf = 0.01f;
 const vpod::StatisticalOutlierParams kSor{.mean_k = 50, .std_multiplier = 1.0};
@@ -61,12 +62,7 @@ const DataSet& data(const std::string& name) {
     else if (name == "synthetic") points = vpod::bench::synthetic_office_scan();
     else if (name == "office1_1cm") points = vpod::voxel_grid(data("office1").points, {.leaf_size = kLeaf});
     else points = vpod::voxel_grid(data("synthetic").points, {.leaf_size = kLeaf});
-    PclCloud::Ptr cloud(new PclCloud);
-    cloud->resize(static_cast<std::size_t>(points.cols()));
-    for (Eigen::Index i = 0; i < points.cols(); ++i) (*cloud)[static_cast<std::size_t>(i)].getVector3fMap() = points.col(i);
-    cloud->width = static_cast<std::uint32_t>(points.cols());
-    cloud->height = 1;
-    cloud->is_dense = true;
+    PclCloud::Ptr cloud = vpod::bench::to_pcl(points);
     return cache.emplace(name, DataSet{std::move(points), cloud}).first->second;
 }
 
