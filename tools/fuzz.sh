@@ -1,29 +1,42 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang and runs each for SECONDS (default 60), seeded with the
-# shipped clouds converted to every format vpod writes.
+# shipped clouds converted to every format vpod writes. The seeds are made with the Release
+# build's vpod when tools/test.sh has built one (as in CI), else with this build's.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
 bash "$root/tools/install-deps.sh"
 build_dir="$root/build-fuzz"
 CXX=clang++-14 bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVPOD_BUILD_FUZZERS=ON \
-  -DVPOD_SANITIZE=ON -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF
+  -DVPOD_SANITIZE=ON -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF \
+  -- fuzz_pcd fuzz_ply fuzz_scene fuzz_database fuzz_results
+vpod="$root/build/tools/vpod"
+if [ ! -x "$vpod" ]; then
+  cmake --build "$build_dir" -j "$(nproc)" --target vpod
+  vpod="$build_dir/tools/vpod"
+fi
 
 corpus="$build_dir/corpus"
 rm -rf "$corpus"
-mkdir -p "$corpus/pcd" "$corpus/ply" "$corpus/scene" "$corpus/database"
+mkdir -p "$corpus/pcd" "$corpus/ply" "$corpus/scene" "$corpus/database" "$corpus/results"
 cp "$root"/data/office30/*.json "$root"/data/reference/*.json "$corpus/scene/"
 # A one-view database: the smallest valid .vpod to mutate from.
 models="$build_dir/fuzz-models"
 rm -rf "$models"
-"$build_dir/tools/vpod" acquire --builtin box --out "$models" > /dev/null
+"$vpod" acquire --builtin box --out "$models" > /dev/null
 python3 - "$models/manifest.json" <<'PY'
 import json, sys
 manifest = json.load(open(sys.argv[1]))
 manifest["scans"] = manifest["scans"][:1]
 json.dump(manifest, open(sys.argv[1], "w"))
 PY
-"$build_dir/tools/vpod" db build --models "$models" --out "$corpus/database/box.vpod" > /dev/null
+"$vpod" db build --models "$models" --out "$corpus/database/box.vpod" > /dev/null
+# Results lines of two office scenes against that database, one seed file a line.
+rm -rf "$build_dir/fuzz-scenes" "$build_dir/fuzz-eval"
+mkdir -p "$build_dir/fuzz-scenes"
+cp "$root/data/office30/office_01.json" "$root/data/office30/office_02.json" "$build_dir/fuzz-scenes/"
+"$vpod" eval --scenes "$build_dir/fuzz-scenes" --db "$corpus/database/box.vpod" --out "$build_dir/fuzz-eval" > /dev/null 2>&1
+split -l 1 "$build_dir/fuzz-eval/results.jsonl" "$corpus/results/line-"
 for cloud in "$root"/data/pcl/*.pcd; do
   name=$(basename "$cloud" .pcd)
   size=$(stat -c %s "$cloud")
@@ -31,15 +44,15 @@ for cloud in "$root"/data/pcl/*.pcd; do
   [ "$size" -lt 200000 ] || continue
   cp "$cloud" "$corpus/pcd/"
   for format in pcd-ascii pcd-binary pcd-compressed; do
-    "$build_dir/tools/vpod" convert "$cloud" "$corpus/pcd/$name.$format.pcd" --format "$format" > /dev/null
+    "$vpod" convert "$cloud" "$corpus/pcd/$name.$format.pcd" --format "$format" > /dev/null
   done
   for format in ply ply-ascii; do
-    "$build_dir/tools/vpod" convert "$cloud" "$corpus/ply/$name.$format.ply" --format "$format" > /dev/null
+    "$vpod" convert "$cloud" "$corpus/ply/$name.$format.ply" --format "$format" > /dev/null
   done
 done
 
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-for format in pcd ply scene database; do
+for format in pcd ply scene database results; do
   mkdir -p "$build_dir/findings-$format"
   mkdir -p "$build_dir/fuzz-corpus-$format"
   "$build_dir/tests/fuzz/fuzz_$format" -max_total_time="$seconds" -max_len=262144 -rss_limit_mb=2048 \
