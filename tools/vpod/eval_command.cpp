@@ -273,12 +273,11 @@ std::string report_md(const Outcome& outcome) {
 
     r << "\n## Where ours differ, and why\n\n";
     if (vpod1.best_tpr + 0.05 < best || vpod2.best_tpr + 0.05 < best)
-        r << "- **VPOD stays far below the dashed line.** The default database holds one reference chair and one "
-             "reference table (data/reference); data/office30's furniture are other types (office chair, stool, "
-             "armchair, desk, round table). The paper's scenes had unseen types too, but mostly the modelled chair "
-             "and table. A candidate is verified only when the mapped reference model explains the scan (one-way "
-             "score >= 0.6, two-way >= 0.5, at least 100 unoccluded points): an unseen type rarely does, so VPOD keeps "
-             "its low FPR and loses recall.\n";
+        r << "- **VPOD stays far below the dashed line.** A candidate is verified only when the mapped full model "
+             "explains the scan (the one-way and two-way scores and the evidence count): furniture of a type the "
+             "database does not hold rarely is, so VPOD keeps its low FPR and loses recall. (data/office30's chairs "
+             "and tables are all of other types than the default database's reference chair and table, "
+             "data/reference; the paper's scenes held its modelled chair and table among other types.)\n";
     if (vpod1.fpr_at_best_tpr == 0 && vpod1.best_tpr > 0)
         r << "- VPOD's curves run up the TPR axis of panel (c): no non-furniture cluster is verified at any "
              "threshold.\n";
@@ -288,9 +287,10 @@ std::string report_md(const Outcome& outcome) {
              "chair model) or the cluster is too sparse for a VFH. Partial models cannot help there, so "
              "they do not classify every cluster as the paper's did.\n";
     if (full.tpr_at_fpr_5 + 0.1 < 0.70)
-        r << "- **Full-model VFH is weaker than the paper's at 5 % FPR.** No cluster here is of a modelled type, "
-             "so the distances of true furniture overlap those of clutter (boxes, shelves, bins, boards) far more "
-             "than a chair's distance to scans of itself would.\n";
+        r << "- **Full-model VFH is weaker than the paper's at 5 % FPR.** Where the furniture is not of a modelled "
+             "type (all of data/office30's, against the default database), the distances of true furniture overlap "
+             "those of clutter (boxes, shelves, bins, boards) far more than a chair's distance to scans of itself "
+             "would.\n";
     if (best < 1)
         r << "- **The dashed line is below 100 %**: " << s.furniture_seen - s.furniture_with_own_cluster
           << " chairs and tables have no cluster of their own (merged with a neighbour, a chair pushed under a "
