@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <set>
 #include <stdexcept>
 #include <utility>
 
@@ -91,7 +92,7 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
     const std::vector<std::vector<Match>> near_any = nearest(db.vfh, queries);
 
     ScanRecord record;
-    std::vector<bool> in_a_cluster;
+    std::set<std::uint32_t> in_a_cluster;  // labels: a scan's label values are the file's, any size
     std::size_t query = 0;
     for (const Detection& detection : result.detections) {
         ClusterRecord cluster;
@@ -99,10 +100,7 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
         cluster.points = static_cast<std::uint32_t>(detection.points.size());
         cluster.truth = cluster_truth(detection.points, labels, objects);
         cluster.kept = detection.prefilter == PrefilterVerdict::Kept;
-        for (std::uint32_t i : detection.points) {
-            if (labels[i] >= in_a_cluster.size()) in_a_cluster.resize(labels[i] + std::size_t{1}, false);
-            in_a_cluster[labels[i]] = true;
-        }
+        for (std::uint32_t i : detection.points) in_a_cluster.insert(labels[i]);
         if (detection.vfh) {
             if (!near_full[query].empty()) {
                 const Match& m = near_full[query].front();
@@ -132,8 +130,7 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
     }
 
     for (const TruthObject& object : objects) {
-        if (!is_furniture_class(object.object_class) || object.label >= in_a_cluster.size() || !in_a_cluster[object.label])
-            continue;
+        if (!is_furniture_class(object.object_class) || !in_a_cluster.contains(object.label)) continue;
         SeenFurniture seen{object, false};
         for (const ClusterRecord& cluster : record.clusters)
             seen.own_cluster = seen.own_cluster || (cluster.truth.furniture_class && cluster.truth.object == object.label);
@@ -182,16 +179,32 @@ void RocAccumulator::add(const ScanRecord& scan) {
             const auto method = static_cast<Method>(m);
             std::vector<Change>& changes = changes_[m];
             if (method == Method::vpod || method == Method::vpod_two_way) {
-                // The chosen class changes only where a candidate comes within the threshold.
-                std::vector<float> distances;
-                for (const CandidateRecord& c : cluster.candidates) distances.push_back(c.vfh_distance);
-                std::sort(distances.begin(), distances.end());
-                distances.erase(std::unique(distances.begin(), distances.end()), distances.end());
+                if (!cluster.kept) continue;
+                // The chosen class changes only where a candidate comes within the threshold:
+                // candidates by distance, keeping chosen()'s pick among those seen so far (the
+                // highest rank, the earlier of equals), in O(n log n) for any number of them.
+                const bool two_way = two_way_method(method);
+                std::vector<std::size_t> order(cluster.candidates.size());
+                for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+                std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+                    return cluster.candidates[a].vfh_distance < cluster.candidates[b].vfh_distance;
+                });
+                std::optional<std::size_t> best;
                 std::pair<int, int> before{0, 0};
-                for (float t : distances) {
-                    const std::pair<int, int> now = outcome(cluster.truth, classify(cluster, method, t));
+                for (std::size_t k = 0; k < order.size(); ++k) {
+                    const CandidateRecord& c = cluster.candidates[order[k]];
+                    if (two_way ? c.two_way : c.one_way) {
+                        const CandidateRecord* current = best ? &cluster.candidates[*best] : nullptr;
+                        const double rank = two_way ? c.score * c.two_way_score : c.score;
+                        const double current_rank = current ? (two_way ? current->score * current->two_way_score : current->score) : 0;
+                        if (!current || rank > current_rank || (rank == current_rank && order[k] < *best)) best = order[k];
+                    }
+                    if (k + 1 < order.size() && cluster.candidates[order[k + 1]].vfh_distance == c.vfh_distance) continue;
+                    const std::pair<int, int> now =
+                        outcome(cluster.truth, best ? std::optional<std::string>(cluster.candidates[*best].object_class)
+                                                    : std::nullopt);
                     if (now != before)
-                        changes.push_back({t, static_cast<std::int8_t>(now.first - before.first),
+                        changes.push_back({c.vfh_distance, static_cast<std::int8_t>(now.first - before.first),
                                            static_cast<std::int8_t>(now.second - before.second)});
                     before = now;
                 }

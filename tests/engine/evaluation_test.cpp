@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -166,6 +167,45 @@ TEST(RocAccumulator, TheSummaryDependsOnTheSetOfScansNotTheirOrder) {
     EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].threshold, 7);
     EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].true_positives, 1u);
     EXPECT_EQ(a.methods[static_cast<std::size_t>(Method::vfh_full)].roc[0].false_positives, 1u);
+}
+
+TEST(RocAccumulator, EveryVertexCountsWhatClassifyGivesAtItsThreshold) {
+    // Random clusters with many candidates, tied distances and tied ranks: at each vertex's
+    // threshold, classify() over all clusters must give the vertex's counts.
+    std::mt19937 random(7);
+    std::uniform_int_distribution<int> coin(0, 1), distance(0, 40), rank(0, 4);
+    const char* classes[] = {"chair", "table", "other"};
+    ScanRecord scan;
+    for (int c = 0; c < 40; ++c) {
+        std::vector<CandidateRecord> candidates;
+        for (int k = 0; k < 60; ++k) {
+            const bool one_way = coin(random) == 1;
+            candidates.push_back(candidate(static_cast<float>(distance(random)), classes[k % 3], one_way,
+                                           one_way && coin(random) == 1, 0.5 + 0.1 * rank(random), 0.5 + 0.1 * rank(random)));
+        }
+        std::sort(candidates.begin(), candidates.end(),
+                  [](const CandidateRecord& a, const CandidateRecord& b) { return a.vfh_distance < b.vfh_distance; });
+        scan.clusters.push_back(make_cluster(c % 4 == 3 ? std::nullopt : std::optional<std::string>(classes[c % 2]),
+                                             c % 5 != 0, std::nullopt, std::nullopt, std::move(candidates)));
+    }
+    RocAccumulator accumulator;
+    accumulator.add(scan);
+    const EvaluationSummary summary = accumulator.summary();
+    for (const Method method : {Method::vpod, Method::vpod_two_way}) {
+        const MethodSummary& curve = summary.methods[static_cast<std::size_t>(method)];
+        ASSERT_FALSE(curve.roc.empty());
+        for (const RocPoint& point : curve.roc) {
+            std::size_t true_positives = 0, false_positives = 0;
+            for (const ClusterRecord& cluster : scan.clusters) {
+                const std::optional<std::string> given = classify(cluster, method, point.threshold);
+                if (!given) continue;
+                if (cluster.truth.furniture_class) true_positives += *given == *cluster.truth.furniture_class;
+                else false_positives += is_furniture_class(*given);
+            }
+            EXPECT_EQ(point.true_positives, true_positives) << method_name(method) << " at " << point.threshold;
+            EXPECT_EQ(point.false_positives, false_positives) << method_name(method) << " at " << point.threshold;
+        }
+    }
 }
 
 TEST(RocAccumulator, NoClustersGiveZeroRatesNotNaN) {
