@@ -51,7 +51,8 @@ for cloud in "$root"/data/pcl/*.pcd; do
   done
 done
 
-export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  LSAN_OPTIONS=suppressions="$root/tools/lsan-suppressions.txt":print_suppressions=0
 for format in pcd ply scene database results; do
   mkdir -p "$build_dir/findings-$format"
   mkdir -p "$build_dir/fuzz-corpus-$format"

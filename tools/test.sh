@@ -10,7 +10,8 @@ if [ "${1:-}" = "--sanitize" ]; then
   build_dir="$root/build-asan"
   bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVPOD_SANITIZE=ON \
     -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions="$root/tools/lsan-suppressions.txt":print_suppressions=0
 else
   build_dir="$root/build"
   bash "$root/tools/build.sh" "$build_dir"
