@@ -1,8 +1,9 @@
 #include "vpod/kernels/icp.hpp"
 
+#include "point_kd_tree.hpp"
+
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -13,58 +14,25 @@
 
 namespace vpod {
 
-// Not detail::PointKdTree: ICP needs the single nearest point inside a bound, with its index,
-// and no second unbounded search when nothing lies inside (most queries of a poor candidate).
 struct PointIndex::Impl {
-    struct Adaptor {
-        std::vector<float> xyz;
-        std::vector<std::uint32_t> ids;
-        std::size_t kdtree_get_point_count() const { return ids.size(); }
-        float kdtree_get_pt(std::size_t position, std::size_t dim) const { return xyz[3 * position + dim]; }
-        template <class Box>
-        bool kdtree_get_bbox(Box&) const {
-            return false;
-        }
-    };
-    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3,
-                                                     std::uint32_t>;
     // Leaves of 10 points: measured 10-15 % faster bounded 1-NN than FLANN's 15 on 10k clusters.
     static constexpr std::size_t kLeafSize = 10;
-
-    Adaptor cloud;
-    std::unique_ptr<Tree> tree;
+    explicit Impl(const Points& points) : tree(points, nullptr, kLeafSize) {}
+    detail::PointKdTree tree;
 };
 
-PointIndex::PointIndex(const Points& points) : impl_(std::make_unique<Impl>()) {
-    for (Eigen::Index i = 0; i < points.cols(); ++i) {
-        if (!points.col(i).allFinite()) continue;
-        impl_->cloud.ids.push_back(static_cast<std::uint32_t>(i));
-        impl_->cloud.xyz.insert(impl_->cloud.xyz.end(), points.col(i).data(), points.col(i).data() + 3);
-    }
-    impl_->tree = std::make_unique<Impl::Tree>(3, impl_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(Impl::kLeafSize));
-}
+PointIndex::PointIndex(const Points& points) : impl_(std::make_unique<Impl>(points)) {}
 
 PointIndex::~PointIndex() = default;
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
 PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
 
-std::size_t PointIndex::size() const noexcept { return impl_->cloud.ids.size(); }
+std::size_t PointIndex::size() const noexcept { return impl_->tree.size(); }
 
 PointIndex::Nearest PointIndex::nearest(const Eigen::Vector3f& query, float max_distance) const {
-    Nearest found;
-    if (size() == 0) return found;
-    std::uint32_t position = 0;
-    float best = 0;
-    nanoflann::KNNResultSet<float, std::uint32_t> result(1);
-    result.init(&position, &best);
-    // The tree adds only points strictly below the result's worst distance: the bound.
-    best = max_distance * max_distance;
-    impl_->tree->findNeighbors(result, query.data(), nanoflann::SearchParams());
-    if (result.size() == 0) return found;
-    found.index = impl_->cloud.ids[position];
-    found.squared_distance = best;
-    found.point = Eigen::Map<const Eigen::Vector3f>(impl_->cloud.xyz.data() + 3 * position);
-    return found;
+    const std::optional<detail::PointKdTree::Nearest> found = impl_->tree.nearest_within(query, max_distance);
+    if (!found) return {};
+    return {found->index, found->squared_distance, found->point};
 }
 
 namespace {

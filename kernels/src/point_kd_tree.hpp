@@ -1,6 +1,6 @@
 #pragma once
 // The one nanoflann k-d tree every neighbourhood kernel uses (outlier removal, clustering,
-// normals, ICP, scoring). Invalid (NaN) points are left out of the tree, as PCL does, and
+// normals, ICP, scoring). Invalid (non-finite) points are left out of the tree, as PCL does, and
 // results are reported as indices into the original Points.
 
 #include "vpod/kernels/types.hpp"
@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -31,11 +32,13 @@ struct SearchScratch {
 
 class PointKdTree {
 public:
-    /// Indexes the valid points of `points`, which must outlive the tree. With `subset`, only
-    /// those columns are indexed.
-    explicit PointKdTree(const Points& points, const Indices* subset = nullptr) {
+    static constexpr std::size_t kLeafSize = 15;  // FLANN's, as PCL uses it
+
+    /// Indexes (copies) the valid points of `points`. With `subset`, only those columns are
+    /// indexed. Leaves hold up to `leaf_size` points (FLANN's 15 by default, as PCL uses it).
+    explicit PointKdTree(const Points& points, const Indices* subset = nullptr, std::size_t leaf_size = kLeafSize) {
         auto add = [&](std::uint32_t i) {
-            if (points.col(i).hasNaN()) return;
+            if (!points.col(i).allFinite()) return;
             cloud_.ids.push_back(i);
             cloud_.xyz.insert(cloud_.xyz.end(), points.col(i).data(), points.col(i).data() + 3);
         };
@@ -46,8 +49,12 @@ public:
             cloud_.xyz.reserve(3 * static_cast<std::size_t>(points.cols()));
             for (Eigen::Index i = 0; i < points.cols(); ++i) add(static_cast<std::uint32_t>(i));
         }
-        tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+        tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(leaf_size));
     }
+
+    // The tree refers to cloud_: a moved or copied tree would point into another object.
+    PointKdTree(const PointKdTree&) = delete;
+    PointKdTree& operator=(const PointKdTree&) = delete;
 
     std::size_t size() const noexcept { return cloud_.ids.size(); }
 
@@ -102,6 +109,27 @@ public:
         }
     }
 
+    /// The nearest indexed point strictly closer than max_distance, with its coordinates;
+    /// nullopt when there is none. The bound prunes the search from its start, and no second
+    /// search runs when nothing lies inside (ICP's correspondences).
+    struct Nearest {
+        std::uint32_t index;
+        float squared_distance;
+        Eigen::Vector3f point;
+    };
+    std::optional<Nearest> nearest_within(const Eigen::Vector3f& query, float max_distance) const {
+        if (size() == 0) return std::nullopt;
+        std::uint32_t position = 0;
+        float squared = 0;
+        nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+        result.init(&position, &squared);
+        // The tree adds only points strictly below the result's worst distance: the bound.
+        squared = max_distance * max_distance;
+        tree_->findNeighbors(result, query.data(), nanoflann::SearchParams());
+        if (result.size() == 0) return std::nullopt;
+        return Nearest{cloud_.ids[position], squared, Eigen::Map<const Eigen::Vector3f>(cloud_.xyz.data() + 3 * position)};
+    }
+
     /// Every indexed point with squared distance strictly below radius² (PCL's rule), sorted
     /// by index when `sort_by_index`, otherwise in tree order.
     void within(const Eigen::Vector3f& query, float radius, std::vector<Neighbor>& out, SearchScratch& scratch,
@@ -114,8 +142,6 @@ public:
     }
 
 private:
-    static constexpr std::size_t kLeafSize = 15;  // FLANN's, as PCL uses it
-
     // A compact copy of the valid points: the tree reads coordinates without going through ids.
     struct Adaptor {
         std::vector<float> xyz;
