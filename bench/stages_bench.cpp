@@ -34,7 +34,7 @@ struct OfficeStages {
     /// The kept clusters' normals scattered into above_floor's columns (zero elsewhere).
     Eigen::Matrix3Xf normals;
 
-    vpod::NormalParams normal_params() const { return {0, vpod::DatabaseConfig{}.normal_radius_m, viewpoint}; }
+    vpod::NormalParams normal_params() const { return {0, vpod::FeatureRecipe{}.normal_radius_m, viewpoint}; }
     vpod::VfhParams vfh_params() const {
         vpod::VfhParams params;
         params.viewpoint = viewpoint;

@@ -58,7 +58,7 @@ constexpr std::size_t kCandidates = 2;
 
 vpod::DetectorConfig capped_config() {
     vpod::DetectorConfig config;
-    config.top_k = kCandidates;
+    config.retrieval.top_k = kCandidates;
     return config;
 }
 
@@ -207,13 +207,13 @@ PipelineCount pcl_detect(const Input& in) {
         pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
         pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
         estimation.setInputCloud(clusters[c]);
-        estimation.setRadiusSearch(in.detector.database().config.normal_radius_m);
+        estimation.setRadiusSearch(in.detector.database().config.features.normal_radius_m);
         estimation.setViewPoint(sensor.x(), sensor.y(), sensor.z());
         estimation.compute(*normals);
         pcl::PointIndices::Ptr valid(new pcl::PointIndices);
         for (std::size_t i = 0; i < normals->size(); ++i)
             if (std::isfinite((*normals)[i].normal_x)) valid->indices.push_back(static_cast<pcl::index_t>(i));
-        if (valid->indices.size() < in.detector.database().config.min_points) continue;
+        if (valid->indices.size() < in.detector.database().config.features.min_points) continue;
         pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
         vfh.setInputCloud(clusters[c]);
         vfh.setInputNormals(normals);
@@ -225,7 +225,7 @@ PipelineCount pcl_detect(const Input& in) {
         std::copy_n(signature[0].histogram, query.size(), query.begin());
         std::vector<std::pair<float, std::size_t>> ranked;
         for (std::size_t e = 0; e < in.database.vfh.size(); ++e) ranked.emplace_back(chi_squared(query, in.database.vfh[e]), e);
-        const std::size_t k = std::min(config.top_k, ranked.size());
+        const std::size_t k = std::min(config.retrieval.top_k, ranked.size());
         std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(k), ranked.end());
 
         Eigen::Vector4f centroid;
@@ -248,17 +248,17 @@ PipelineCount pcl_detect(const Input& in) {
             pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
             icp.setInputSource(in.database.entries[ranked[r].second]);
             icp.setInputTarget(clusters[c]);
-            icp.setMaxCorrespondenceDistance(config.icp.max_correspondence_distance);
-            icp.setMaximumIterations(static_cast<int>(config.icp.max_iterations));
-            icp.setTransformationEpsilon(config.icp.translation_epsilon * config.icp.translation_epsilon);
-            icp.setTransformationRotationEpsilon(std::cos(config.icp.rotation_epsilon_deg * std::numbers::pi / 180.0));
+            icp.setMaxCorrespondenceDistance(config.verification.alignment.icp.max_correspondence_distance);
+            icp.setMaximumIterations(static_cast<int>(config.verification.alignment.icp.max_iterations));
+            icp.setTransformationEpsilon(config.verification.alignment.icp.translation_epsilon * config.verification.alignment.icp.translation_epsilon);
+            icp.setTransformationRotationEpsilon(std::cos(config.verification.alignment.icp.rotation_epsilon_deg * std::numbers::pi / 180.0));
             PclCloud aligned;
             icp.align(aligned, initial.matrix());
             const Eigen::Matrix4f pose = icp.getFinalTransformation();
             count.timing.icp_ms += ms_since(start);
             const float offset = (pose.topLeftCorner<3, 3>() * entry.centroid).z() + pose(2, 3) - entry.centroid.z();
-            if (vpod::tilt_from_upright_deg(pose.topLeftCorner<3, 3>()) > config.max_tilt_deg ||
-                std::abs(offset) > config.max_floor_offset)
+            if (vpod::tilt_from_upright_deg(pose.topLeftCorner<3, 3>()) > config.verification.alignment.max_tilt_deg ||
+                std::abs(offset) > config.verification.alignment.max_floor_offset)
                 continue;
 
             // Occlusion (IV-D) of the full model in place, less what the floor cut would drop.
@@ -271,18 +271,18 @@ PipelineCount pcl_detect(const Input& in) {
             for (std::size_t i = 0; i < mapped.size(); ++i)
                 if (visible[i]) seen.push_back(mapped[i]);
             count.timing.occlusion_ms += ms_since(start);
-            if (seen.size() < config.min_evidence) continue;
+            if (seen.size() < config.decision.min_evidence) continue;
 
             // Scoring (IV-E).
             start = Clock::now();
             pcl::KdTreeFLANN<pcl::PointXYZ> seen_tree;
             seen_tree.setInputCloud(seen.makeShared());
-            const double score = static_cast<double>(count_matched(seen, world_tree, config.score_radius)) /
+            const double score = static_cast<double>(count_matched(seen, world_tree, config.verification.score_radius)) /
                                  static_cast<double>(seen.size());
-            const double two_way = static_cast<double>(count_matched(*clusters[c], seen_tree, config.score_radius)) /
+            const double two_way = static_cast<double>(count_matched(*clusters[c], seen_tree, config.verification.score_radius)) /
                                    static_cast<double>(clusters[c]->size());
             count.timing.scoring_ms += ms_since(start);
-            verified = verified || (score >= config.min_score && two_way >= config.min_two_way_score);
+            verified = verified || (score >= config.decision.min_score && two_way >= config.decision.min_two_way_score);
         }
         count.verified += verified;
     }

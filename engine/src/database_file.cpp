@@ -35,12 +35,6 @@ constexpr std::array<std::string_view, kSectionCount + 1> kSectionNames{
 constexpr std::size_t kFullRecordBytes = 84;
 constexpr std::size_t kEntryRecordBytes = 48;  // u32 class, u32 full, u8 kind + 3 zero, 5 f32, u64 x2
 
-std::uint64_t fnv1a(std::span<const std::byte> bytes) {
-    std::uint64_t hash = 0xcbf29ce484222325ull;
-    for (std::byte b : bytes) hash = (hash ^ static_cast<std::uint64_t>(b)) * 0x100000001b3ull;
-    return hash;
-}
-
 std::size_t mask_words(Eigen::Index points) { return (static_cast<std::size_t>(points) + 63) / 64; }
 
 std::span<const std::byte> as_bytes(std::string_view text) { return std::as_bytes(std::span(text.data(), text.size())); }
@@ -63,15 +57,26 @@ void put_vector(std::string& out, const Eigen::Vector3f& v) {
     put(out, v.x()), put(out, v.y()), put(out, v.z());
 }
 
+constexpr std::uint32_t kNormalizeBins = 1, kNormalizeDistances = 2, kFillSizeComponent = 4;
+constexpr std::uint32_t kVfhSwitchMask = kNormalizeBins | kNormalizeDistances | kFillSizeComponent;
+
+std::uint32_t vfh_switch_bits(const VfhSwitches& vfh) {
+    return (vfh.normalize_bins ? kNormalizeBins : 0) | (vfh.normalize_distances ? kNormalizeDistances : 0) |
+           (vfh.fill_size_component ? kFillSizeComponent : 0);
+}
+
 std::string meta_section(const ModelDatabase& db) {
     std::string out;
     const DatabaseConfig& c = db.config;
     put(out, c.partial.step_m), put(out, c.partial.min_extent_m), put(out, c.partial.max_extent_m);
-    put(out, c.normal_radius_m);
-    put(out, static_cast<std::uint64_t>(c.min_points));
-    put(out, static_cast<std::uint32_t>(c.voxel_grid.has_value()));
-    put(out, c.voxel_grid ? c.voxel_grid->leaf_size : 0.0f);
-    put(out, c.voxel_grid ? c.voxel_grid->min_points_per_voxel : 0u);
+    const FeatureRecipe& f = c.features;
+    put(out, f.normal_radius_m);
+    put(out, static_cast<std::uint64_t>(f.min_points));
+    put(out, static_cast<std::uint32_t>(f.voxel_grid.has_value()));
+    put(out, f.voxel_grid ? f.voxel_grid->leaf_size : 0.0f);
+    put(out, f.voxel_grid ? f.voxel_grid->min_points_per_voxel : 0u);
+    put(out, static_cast<std::uint64_t>(f.normal_k));
+    put(out, vfh_switch_bits(f.vfh));
     put(out, static_cast<std::uint32_t>(db.classes.size()));
     for (const std::string& name : db.classes) put_string(out, name);
     put(out, static_cast<std::uint32_t>(db.full_models.size()));
@@ -156,6 +161,7 @@ private:
 /// The verified header and table: every section's bytes, checksums checked.
 struct Layout {
     std::array<std::span<const std::byte>, kSectionCount + 1> sections;
+    std::uint64_t table_hash = 0;  ///< covers every section's checksum: the content's identity
 };
 
 Layout parse_layout(std::span<const std::byte> image, const std::filesystem::path& name) {
@@ -175,7 +181,7 @@ Layout parse_layout(std::span<const std::byte> image, const std::filesystem::pat
     const auto file_size = header.get<std::uint64_t>();
     const auto table_hash = header.get<std::uint64_t>();
     const auto header_hash = header.get<std::uint64_t>();
-    if (header_hash != fnv1a(image.first(32))) fail("corrupted header (checksum mismatch)");
+    if (header_hash != fnv1a_64(image.first(32))) fail("corrupted header (checksum mismatch)");
     for (std::size_t i = 40; i < kHeaderBytes; ++i)
         if (image[i] != std::byte{0}) fail("corrupted header (non-zero padding)");
     if (file_size > image.size())
@@ -187,9 +193,10 @@ Layout parse_layout(std::span<const std::byte> image, const std::filesystem::pat
     const std::size_t table_end = kHeaderBytes + kSectionCount * kTableEntryBytes;
     if (table_end > image.size()) fail("truncated in the section table");
     const std::span<const std::byte> table_bytes = image.subspan(kHeaderBytes, table_end - kHeaderBytes);
-    if (fnv1a(table_bytes) != table_hash) fail("corrupted section table (checksum mismatch)");
+    if (fnv1a_64(table_bytes) != table_hash) fail("corrupted section table (checksum mismatch)");
 
     Layout layout;
+    layout.table_hash = table_hash;
     Reader table(table_bytes, name, "table");
     std::size_t end_of_previous = table_end;
     for (std::uint32_t s = 1; s <= kSectionCount; ++s) {
@@ -205,7 +212,7 @@ Layout parse_layout(std::span<const std::byte> image, const std::filesystem::pat
         for (std::size_t i = end_of_previous; i < offset; ++i)
             if (image[i] != std::byte{0}) fail("corrupted padding before section '" + std::string(kSectionNames[s]) + "'");
         layout.sections[s] = image.subspan(offset, size);
-        if (fnv1a(layout.sections[s]) != hash)
+        if (fnv1a_64(layout.sections[s]) != hash)
             fail("section '" + std::string(kSectionNames[s]) + "' is corrupted (checksum mismatch)");
         end_of_previous = offset + size;
     }
@@ -303,7 +310,7 @@ std::string encode_database(const ModelDatabase& db) {
         offsets[s] = offset;
         put(table, s), put(table, 0u);
         put(table, static_cast<std::uint64_t>(offset)), put(table, static_cast<std::uint64_t>(sections[s].size()));
-        put(table, fnv1a(as_bytes(sections[s])));
+        put(table, fnv1a_64(as_bytes(sections[s])));
         offset += sections[s].size();
     }
     const std::size_t file_size = align(offset);
@@ -311,8 +318,8 @@ std::string encode_database(const ModelDatabase& db) {
     file.reserve(file_size);
     file += kMagic;
     put(file, kDatabaseFormatVersion), put(file, kSectionCount);
-    put(file, static_cast<std::uint64_t>(file_size)), put(file, fnv1a(as_bytes(table)));
-    put(file, fnv1a(as_bytes(file)));
+    put(file, static_cast<std::uint64_t>(file_size)), put(file, fnv1a_64(as_bytes(table)));
+    put(file, fnv1a_64(as_bytes(file)));
     file.resize(kHeaderBytes, '\0');
     file += table;
     for (std::uint32_t s = 1; s <= kSectionCount; ++s) {
@@ -327,21 +334,39 @@ void save_database(const ModelDatabase& database, const std::filesystem::path& p
     write_file_atomically(path, encode_database(database));
 }
 
-ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name) {
+std::uint64_t fnv1a_64(std::span<const std::byte> bytes) {
+    std::uint64_t hash = 0xcbf29ce484222325ull;
+    for (std::byte b : bytes) hash = (hash ^ static_cast<std::uint64_t>(b)) * 0x100000001b3ull;
+    return hash;
+}
+
+ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name,
+                              std::uint64_t* content_id) {
     const Layout layout = parse_layout(image, name);
+    if (content_id) *content_id = layout.table_hash;
     ModelDatabase db;
 
     Reader meta(layout.sections[kMeta], name, kSectionNames[kMeta]);
     db.config.partial.step_m = meta.get_finite();
     db.config.partial.min_extent_m = meta.get_finite();
     db.config.partial.max_extent_m = meta.get_finite();
-    db.config.normal_radius_m = meta.get_finite();
-    db.config.min_points = meta.get<std::uint64_t>();
+    FeatureRecipe& features = db.config.features;
+    features.normal_radius_m = meta.get_finite();
+    features.min_points = meta.get<std::uint64_t>();
     const auto has_voxel = meta.get<std::uint32_t>();
     const float leaf = meta.get_finite();
     const auto per_voxel = meta.get<std::uint32_t>();
     if (has_voxel > 1) meta.fail("bad voxel-grid flag");
-    db.config.voxel_grid = has_voxel ? std::optional<VoxelGridParams>(VoxelGridParams{leaf, per_voxel}) : std::nullopt;
+    features.voxel_grid = has_voxel ? std::optional<VoxelGridParams>(VoxelGridParams{leaf, per_voxel}) : std::nullopt;
+    features.normal_k = meta.get<std::uint64_t>();
+    const auto switches = meta.get<std::uint32_t>();
+    if (switches & ~kVfhSwitchMask) meta.fail("unknown VFH switches");
+    features.vfh = {(switches & kNormalizeBins) != 0, (switches & kNormalizeDistances) != 0, (switches & kFillSizeComponent) != 0};
+    try {
+        validate_feature_recipe(features);
+    } catch (const std::invalid_argument& error) {
+        meta.fail(error.what());
+    }
     db.classes.resize(meta.get_count(4));
     for (std::string& c : db.classes) c = meta.get_string();
     const std::size_t full_count = meta.get_count(4);
@@ -430,12 +455,12 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     return db;
 }
 
-ModelDatabase load_database(const std::filesystem::path& path) {
+ModelDatabase load_database(const std::filesystem::path& path, std::uint64_t* content_id) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(path, "cannot open");
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     if (in.bad()) throw IoError(path, "read error");
-    return decode_database(as_bytes(bytes), path);
+    return decode_database(as_bytes(bytes), path, content_id);
 }
 
 HistogramMatrixView vfh_in_place(std::span<const std::byte> image, const std::filesystem::path& name) {

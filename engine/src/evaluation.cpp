@@ -1,6 +1,6 @@
 #include "vpod/engine/evaluation.hpp"
 
-#include "vpod/kernels/histogram_search.hpp"
+#include "vpod/engine/retrieval.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,37 +14,48 @@
 namespace vpod {
 namespace {
 
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+
 /// (true positives, false positives) a cluster adds when it is given `object_class`.
 std::pair<int, int> outcome(const ClusterTruth& truth, const std::optional<std::string>& object_class) {
-    if (!object_class) return {0, 0};
-    if (truth.furniture_class) return {*object_class == *truth.furniture_class, 0};
-    return {0, is_furniture_class(*object_class)};
+    const ClusterOutcome o = cluster_outcome(truth, object_class);
+    return {o == ClusterOutcome::true_positive, o == ClusterOutcome::false_positive};
 }
 
-bool two_way_method(Method method) { return method == Method::vpod_two_way; }
-
-/// The candidate VPOD chooses among those within `threshold` (the detector's decision rule:
-/// the highest rank, the first of equals); nullptr when none passes.
-const CandidateRecord* chosen(const ClusterRecord& cluster, bool two_way, float threshold) {
-    const CandidateRecord* best = nullptr;
-    double best_rank = 0;
-    for (const CandidateRecord& c : cluster.candidates) {
-        if (!(c.vfh_distance <= threshold) || !(two_way ? c.two_way : c.one_way)) continue;
-        const double rank = two_way ? c.score * c.two_way_score : c.score;
-        if (!best || rank > best_rank) best = &c, best_rank = rank;
-    }
-    return best;
+/// Candidates of each record pool nearest first, as make_scan_record leaves them.
+CandidateRecord nearest_candidate(const NearestModel& nearest) {
+    CandidateRecord candidate;
+    candidate.vfh_distance = nearest.distance;
+    candidate.object_class = nearest.object_class;
+    return candidate;
 }
 
-/// The nearest row of `database` to each query, or nothing for a query-less scan.
-std::vector<std::vector<Match>> nearest(const HistogramMatrix& database, const HistogramMatrix& queries) {
-    if (queries.rows() == 0 || database.rows() == 0) return std::vector<std::vector<Match>>(queries.rows());
-    return top_k_batch(database.view(), queries.view(), 1);
+std::vector<CandidateEvidence> evidence_of(const std::vector<CandidateRecord>& candidates) {
+    return {candidates.begin(), candidates.end()};
 }
 
 }  // namespace
 
 bool is_furniture_class(std::string_view object_class) { return object_class == "chair" || object_class == "table"; }
+
+ClusterOutcome cluster_outcome(const ClusterTruth& truth, const std::optional<std::string>& object_class) {
+    if (truth.furniture_class) {
+        if (!object_class) return ClusterOutcome::missed;
+        return *object_class == *truth.furniture_class ? ClusterOutcome::true_positive : ClusterOutcome::wrong_class;
+    }
+    return object_class && is_furniture_class(*object_class) ? ClusterOutcome::false_positive : ClusterOutcome::true_negative;
+}
+
+std::string_view cluster_outcome_text(ClusterOutcome outcome) {
+    switch (outcome) {
+        case ClusterOutcome::true_positive: return "correct";
+        case ClusterOutcome::wrong_class: return "WRONG CLASS";
+        case ClusterOutcome::false_positive: return "FALSE POSITIVE";
+        case ClusterOutcome::missed: return "MISSED";
+        case ClusterOutcome::true_negative: return "correct (none)";
+    }
+    return "unknown";
+}
 
 FloorPose floor_pose(const Eigen::Isometry3f& object_to_world) {
     const Eigen::Vector3f front = object_to_world.linear().col(0);
@@ -74,22 +85,15 @@ ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<cons
 ScanRecord make_scan_record(const Detector& detector, const DetectionResult& result,
                             std::span<const std::uint32_t> labels, std::span<const TruthObject> objects) {
     const ModelDatabase& db = detector.database();
-    const DetectorConfig& config = detector.config();
     const auto class_of = [&](std::uint32_t full_model) { return db.classes[db.full_models[full_model].class_id]; };
 
-    // Nearest full model and nearest entry of every cluster with a VFH, the prefilter's drops too.
-    HistogramMatrix full_rows(kVfhBins);
-    std::vector<std::uint32_t> full_row_entry;
-    for (std::size_t e = 0; e < db.entries.size(); ++e)
-        if (db.entries[e].kind == CutKind::full) {
-            full_rows.append(db.vfh.row(e));
-            full_row_entry.push_back(static_cast<std::uint32_t>(e));
-        }
+    // The VFH methods' retrieval (top 1, full models or every entry) for every cluster with a
+    // VFH, the prefilter's drops too: the detector retrieves for kept clusters only.
     HistogramMatrix queries(kVfhBins);
     for (const Detection& detection : result.detections)
         if (detection.vfh) queries.append(*detection.vfh);
-    const std::vector<std::vector<Match>> near_full = nearest(full_rows, queries);
-    const std::vector<std::vector<Match>> near_any = nearest(db.vfh, queries);
+    const std::vector<std::vector<Match>> near_full = retrieve(db, queries, {1, kInfinity, CandidatePool::full_models});
+    const std::vector<std::vector<Match>> near_any = retrieve(db, queries, {1, kInfinity, CandidatePool::all_entries});
 
     ScanRecord record;
     std::set<std::uint32_t> in_a_cluster;  // labels: a scan's label values are the file's, any size
@@ -104,7 +108,7 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
         if (detection.vfh) {
             if (!near_full[query].empty()) {
                 const Match& m = near_full[query].front();
-                cluster.nearest_full = NearestModel{m.distance, class_of(db.entries[full_row_entry[m.index]].full_model)};
+                cluster.nearest_full = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
             }
             if (!near_any[query].empty()) {
                 const Match& m = near_any[query].front();
@@ -114,14 +118,8 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
         }
         for (const Candidate& c : detection.candidates) {
             CandidateRecord candidate;
-            candidate.vfh_distance = c.vfh_distance;
+            static_cast<CandidateEvidence&>(candidate) = c;
             candidate.object_class = class_of(c.full_model);
-            // The verdicts run in order, the two-way test last, so a candidate the two-way score
-            // alone refused passes the one-way verification (whichever way the detector scored).
-            candidate.one_way = c.verdict == CandidateVerdict::verified || c.verdict == CandidateVerdict::low_two_way_score;
-            candidate.two_way = candidate.one_way && c.two_way_score >= config.min_two_way_score;
-            candidate.score = c.score;
-            candidate.two_way_score = c.two_way_score;
             if (const std::optional<Eigen::Isometry3f>& object = db.full_models[c.full_model].object_pose)
                 candidate.object_pose = floor_pose(Eigen::Isometry3f(c.pose) * *object);
             cluster.candidates.push_back(std::move(candidate));
@@ -152,15 +150,43 @@ std::string_view method_name(Method method) {
     return "unknown";
 }
 
-std::optional<std::string> classify(const ClusterRecord& cluster, Method method, float threshold) {
-    if (method != Method::vfh_full && !cluster.kept) return std::nullopt;
-    if (method == Method::vpod || method == Method::vpod_two_way) {
-        const CandidateRecord* best = chosen(cluster, two_way_method(method), threshold);
-        return best ? std::optional<std::string>(best->object_class) : std::nullopt;
+MethodConfig method_config(Method method, const DecisionRule& detector_rule) {
+    DecisionRule plain_vfh;
+    plain_vfh.verify = false;
+    DecisionRule one_way = detector_rule, two_way = detector_rule;
+    one_way.use_two_way_score = false;
+    two_way.use_two_way_score = true;
+    switch (method) {
+        case Method::vfh_full: return {RecordPool::nearest_full_model, false, plain_vfh};
+        case Method::vfh_full_prefilter: return {RecordPool::nearest_full_model, true, plain_vfh};
+        case Method::vfh_partial: return {RecordPool::nearest_entry, true, plain_vfh};
+        case Method::vpod: return {RecordPool::detector, true, one_way};
+        case Method::vpod_two_way: return {RecordPool::detector, true, two_way};
     }
-    const std::optional<NearestModel>& nearest = method == Method::vfh_partial ? cluster.nearest_any : cluster.nearest_full;
-    if (!nearest || !(nearest->distance <= threshold)) return std::nullopt;
-    return nearest->object_class;
+    throw std::invalid_argument("method_config: unknown method");
+}
+
+std::vector<CandidateRecord> pool_candidates(const ClusterRecord& cluster, RecordPool pool) {
+    switch (pool) {
+        case RecordPool::nearest_full_model:
+            return cluster.nearest_full ? std::vector{nearest_candidate(*cluster.nearest_full)} : std::vector<CandidateRecord>{};
+        case RecordPool::nearest_entry:
+            return cluster.nearest_any ? std::vector{nearest_candidate(*cluster.nearest_any)} : std::vector<CandidateRecord>{};
+        case RecordPool::detector: return cluster.candidates;
+    }
+    return {};
+}
+
+std::optional<std::string> classify(const ClusterRecord& cluster, const MethodConfig& method, float threshold) {
+    if (method.prefiltered && !cluster.kept) return std::nullopt;
+    const std::vector<CandidateRecord> candidates = pool_candidates(cluster, method.pool);
+    const Decision decision = decide(evidence_of(candidates), method.rule, threshold);
+    return decision.chosen ? std::optional<std::string>(candidates[*decision.chosen].object_class) : std::nullopt;
+}
+
+std::optional<std::string> classify(const ClusterRecord& cluster, Method method, float threshold,
+                                    const DecisionRule& detector_rule) {
+    return classify(cluster, method_config(method, detector_rule), threshold);
 }
 
 bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
@@ -171,51 +197,41 @@ bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
     return std::min(difference, period - difference) <= kFoundYawDeg * std::numbers::pi / 180;
 }
 
+RocAccumulator::RocAccumulator(const DecisionRule& detector_rule) {
+    for (std::size_t m = 0; m < kMethods; ++m) methods_[m] = method_config(static_cast<Method>(m), detector_rule);
+}
+
 void RocAccumulator::add(const ScanRecord& scan) {
     ++counts_.scans;
     for (const ClusterRecord& cluster : scan.clusters) {
         ++(cluster.truth.furniture_class ? counts_.furniture_clusters : counts_.other_clusters);
         for (std::size_t m = 0; m < kMethods; ++m) {
-            const auto method = static_cast<Method>(m);
-            std::vector<Change>& changes = changes_[m];
-            if (method == Method::vpod || method == Method::vpod_two_way) {
-                if (!cluster.kept) continue;
-                // The chosen class changes only where a candidate comes within the threshold:
-                // candidates by distance, keeping chosen()'s pick among those seen so far (the
-                // highest rank, the earlier of equals), in O(n log n) for any number of them.
-                const bool two_way = two_way_method(method);
-                std::vector<std::size_t> order(cluster.candidates.size());
-                for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-                std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-                    return cluster.candidates[a].vfh_distance < cluster.candidates[b].vfh_distance;
-                });
-                std::optional<std::size_t> best;
-                std::pair<int, int> before{0, 0};
-                for (std::size_t k = 0; k < order.size(); ++k) {
-                    const CandidateRecord& c = cluster.candidates[order[k]];
-                    if (two_way ? c.two_way : c.one_way) {
-                        const CandidateRecord* current = best ? &cluster.candidates[*best] : nullptr;
-                        const double rank = two_way ? c.score * c.two_way_score : c.score;
-                        const double current_rank = current ? (two_way ? current->score * current->two_way_score : current->score) : 0;
-                        if (!current || rank > current_rank || (rank == current_rank && order[k] < *best)) best = order[k];
-                    }
-                    if (k + 1 < order.size() && cluster.candidates[order[k + 1]].vfh_distance == c.vfh_distance) continue;
-                    const std::pair<int, int> now =
-                        outcome(cluster.truth, best ? std::optional<std::string>(cluster.candidates[*best].object_class)
-                                                    : std::nullopt);
-                    if (now != before)
-                        changes.push_back({c.vfh_distance, static_cast<std::int8_t>(now.first - before.first),
+            const MethodConfig& method = methods_[m];
+            if (method.prefiltered && !cluster.kept) continue;
+            // The chosen class changes only where a candidate comes within the threshold: take
+            // the candidates by distance, keeping decide()'s best among those seen so far (the
+            // first in ranks_before's order, by their indices in the pool), in O(n log n).
+            const std::vector<CandidateRecord> candidates = pool_candidates(cluster, method.pool);
+            std::vector<std::size_t> order(candidates.size());
+            for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+            std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+                return candidates[a].vfh_distance < candidates[b].vfh_distance;
+            });
+            std::optional<std::size_t> best;
+            std::pair<int, int> before{0, 0};
+            for (std::size_t k = 0; k < order.size(); ++k) {
+                const std::size_t i = order[k];
+                if (!best || ranks_before(candidates[i], i, candidates[*best], *best, method.rule)) best = i;
+                const float distance = candidates[i].vfh_distance;
+                if (k + 1 < order.size() && candidates[order[k + 1]].vfh_distance == distance) continue;
+                const bool chosen = judge(candidates[*best], method.rule) == CandidateVerdict::verified;
+                const std::pair<int, int> now =
+                    outcome(cluster.truth, chosen ? std::optional<std::string>(candidates[*best].object_class) : std::nullopt);
+                if (now != before)
+                    changes_[m].push_back({distance, static_cast<std::int8_t>(now.first - before.first),
                                            static_cast<std::int8_t>(now.second - before.second)});
-                    before = now;
-                }
-                continue;
+                before = now;
             }
-            const std::optional<NearestModel>& nearest =
-                method == Method::vfh_partial ? cluster.nearest_any : cluster.nearest_full;
-            if (!nearest) continue;
-            const std::pair<int, int> now = outcome(cluster.truth, classify(cluster, method, nearest->distance));
-            if (now != std::pair<int, int>{0, 0})
-                changes.push_back({nearest->distance, static_cast<std::int8_t>(now.first), static_cast<std::int8_t>(now.second)});
         }
     }
 
@@ -227,14 +243,16 @@ void RocAccumulator::add(const ScanRecord& scan) {
         ++counts_.furniture_seen;
         counts_.furniture_with_own_cluster += seen.own_cluster;
         if (!poses) continue;
-        for (const Method method : {Method::vpod, Method::vpod_two_way}) {
-            ObjectLevel& level = counts_.objects[static_cast<std::size_t>(method)];
+        for (const Method m : {Method::vpod, Method::vpod_two_way}) {
+            const MethodConfig& method = methods_[static_cast<std::size_t>(m)];
+            ObjectLevel& level = counts_.objects[static_cast<std::size_t>(m)];
             ++level.with_pose;
             const bool found = std::any_of(scan.clusters.begin(), scan.clusters.end(), [&](const ClusterRecord& cluster) {
                 if (!cluster.kept) return false;
-                const CandidateRecord* best =
-                    chosen(cluster, two_way_method(method), std::numeric_limits<float>::infinity());
-                return best && best->object_class == seen.object.object_class && pose_found(*best->object_pose, seen.object);
+                const Decision decision = decide(evidence_of(cluster.candidates), method.rule);
+                if (!decision.chosen) return false;
+                const CandidateRecord& best = cluster.candidates[*decision.chosen];
+                return best.object_class == seen.object.object_class && pose_found(*best.object_pose, seen.object);
             });
             level.found += found;
         }

@@ -1,7 +1,5 @@
 #include "vpod/engine/model_database.hpp"
 
-#include "vpod/kernels/normals.hpp"
-#include "vpod/kernels/vfh.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,8 +14,8 @@ namespace {
 constexpr std::size_t kMaxCount = std::numeric_limits<std::uint32_t>::max();
 
 /// The view's points as the database keeps them: downsampled, or with NaN columns dropped.
-Points model_points(const Points& points, const DatabaseConfig& config) {
-    if (config.voxel_grid) return voxel_grid(points, *config.voxel_grid);
+Points model_points(const Points& points, const FeatureRecipe& recipe) {
+    if (recipe.voxel_grid) return voxel_grid(points, *recipe.voxel_grid);
     Indices finite;
     for (Eigen::Index i = 0; i < points.cols(); ++i)
         if (points.col(i).allFinite()) finite.push_back(static_cast<std::uint32_t>(i));
@@ -30,22 +28,12 @@ Eigen::Vector3f mean_of(const Points& points, const Indices& indices) {
     return (sum / static_cast<double>(indices.size())).cast<float>();
 }
 
-/// The entry's VFH from normals among its own points, or nullopt when fewer than min_points of
-/// them have a normal.
-std::optional<VfhHistogram> entry_vfh(const Points& points, const Indices& indices,
-                                      const Eigen::Vector3f& viewpoint, const DatabaseConfig& config) {
-    const SurfaceNormals normals = estimate_cluster_normals(points, indices, {0, config.normal_radius_m, viewpoint});
-    const auto valid = static_cast<std::size_t>(std::count(normals.valid.begin(), normals.valid.end(), 1));
-    if (valid < config.min_points) return std::nullopt;
-    VfhParams params;
-    params.viewpoint = viewpoint;
-    return compute_vfh(select_points(points, indices), normals.normals, params);
-}
-
 void validate(const DatabaseConfig& config) {
-    if (!(config.normal_radius_m > 0) || !std::isfinite(config.normal_radius_m))
-        throw std::invalid_argument("build_model_database: normal_radius_m must be finite and > 0");
-    if (config.min_points < 2) throw std::invalid_argument("build_model_database: min_points must be >= 2");
+    try {
+        validate_feature_recipe(config.features);
+    } catch (const std::invalid_argument& error) {
+        throw std::invalid_argument(std::string("build_model_database: ") + error.what());
+    }
 }
 
 }  // namespace
@@ -84,10 +72,10 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
         full.name = view.name;
         full.viewpoint = view.viewpoint;
         full.object_pose = view.object_pose;
-        full.points = model_points(view.points, config);
-        if (static_cast<std::size_t>(full.points.cols()) < config.min_points)
+        full.points = model_points(view.points, config.features);
+        if (static_cast<std::size_t>(full.points.cols()) < config.features.min_points)
             throw std::invalid_argument(what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +
-                                        std::to_string(config.min_points));
+                                        std::to_string(config.features.min_points));
         if (static_cast<std::size_t>(full.points.cols()) > kMaxCount) throw std::invalid_argument(what + ": too many points");
         std::vector<PartialCut> cuts;
         try {
@@ -101,11 +89,11 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
         std::iota(whole.points.begin(), whole.points.end(), 0u);
         cuts.insert(cuts.begin(), std::move(whole));
         for (PartialCut& cut : cuts) {
-            if (cut.points.size() < config.min_points) continue;
-            const std::optional<VfhHistogram> vfh = entry_vfh(full.points, cut.points, full.viewpoint, config);
+            if (cut.points.size() < config.features.min_points) continue;
+            const std::optional<VfhHistogram> vfh = describe_points(full.points, cut.points, full.viewpoint, config.features);
             if (!vfh) {
                 if (cut.kind == CutKind::full)
-                    throw std::invalid_argument(what + ": fewer than " + std::to_string(config.min_points) +
+                    throw std::invalid_argument(what + ": fewer than " + std::to_string(config.features.min_points) +
                                                 " points with a normal (normal_radius_m too small?)");
                 continue;
             }

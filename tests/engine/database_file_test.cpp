@@ -90,7 +90,7 @@ TEST(DatabaseFile, RoundTripsBitForBit) {
     }
     EXPECT_EQ(std::memcmp(back.vfh.data(), db.vfh.data(), db.vfh.rows() * db.vfh.stride() * sizeof(float)), 0);
     EXPECT_EQ(back.config.partial.step_m, db.config.partial.step_m);
-    EXPECT_EQ(back.config.voxel_grid->leaf_size, db.config.voxel_grid->leaf_size);
+    EXPECT_EQ(back.config.features, db.config.features);
 
     const std::filesystem::path path = std::filesystem::temp_directory_path() / "vpod_database_file_test.vpod";
     save_database(db, path);
@@ -146,10 +146,35 @@ TEST(DatabaseFile, RefusesACorruptedByteInEverySection) {
     EXPECT_NE(refusal(padding).find("padding"), std::string::npos);
 }
 
+TEST(DatabaseFile, RecordsTheWholeFeatureRecipeAndItsContentId) {
+    const std::vector<ModelView> views{{"chair", "chair_a", box_surface({0, -0.2f, 0}, {0.45f, 0.45f, 0.9f}), {-2, 0.4f, 1.5f}}};
+    DatabaseConfig config;
+    config.features.voxel_grid.reset();
+    config.features.normal_k = 12;
+    config.features.vfh = {false, true, true};
+    config.features.min_points = 60;
+    const ModelDatabase db = build_model_database(views, config);
+    const std::string file = encode_database(db);
+    std::uint64_t id = 0;
+    const ModelDatabase back = decode_database(bytes_of(file), "db.vpod", &id);
+    EXPECT_EQ(back.config.features, config.features);
+    EXPECT_FALSE(back.config.features.voxel_grid.has_value());
+    // The content id is the section table's checksum: another recipe, another id.
+    std::uint64_t small_id = 0;
+    decode_database(bytes_of(encode_database(small_database())), "small.vpod", &small_id);
+    EXPECT_NE(id, small_id);
+    EXPECT_EQ(id, u64_at(file, 24));
+}
+
 TEST(DatabaseFile, RefusesOtherVersionsAndOtherFiles) {
     std::string file = encode_database(small_database());
-    file[8] = 1;
-    EXPECT_NE(refusal(file).find("format version 1, this build reads version 2"), std::string::npos) << refusal(file);
+    for (const int older : {1, 2}) {
+        file[8] = static_cast<char>(older);
+        EXPECT_NE(refusal(file).find("format version " + std::to_string(older) + ", this build reads version " +
+                                     std::to_string(kDatabaseFormatVersion)),
+                  std::string::npos)
+            << refusal(file);
+    }
     EXPECT_NE(refusal(std::string(200, 'x')).find("not a vpod database"), std::string::npos);
     EXPECT_NE(refusal("# .PCD v0.7 - Point Cloud Data file format\n" + std::string(100, ' ')).find("bad magic"),
               std::string::npos);

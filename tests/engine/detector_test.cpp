@@ -51,8 +51,8 @@ TEST(Detector, FindsALoneChairWithItsPose) {
     const Candidate* best = chair->best_candidate();
     ASSERT_NE(best, nullptr);
     EXPECT_EQ(best->verdict, CandidateVerdict::verified);
-    EXPECT_GE(best->score, chair_detector().config().min_score);
-    EXPECT_GE(best->two_way_score, chair_detector().config().min_two_way_score);
+    EXPECT_GE(best->score, chair_detector().config().decision.min_score);
+    EXPECT_GE(best->two_way_score, chair_detector().config().decision.min_two_way_score);
     EXPECT_GE(best->unoccluded_points, 500u);
     EXPECT_LT(best->tilt_deg, 5.0);
 
@@ -251,13 +251,13 @@ TEST(DetectorBadInput, ASensorPoseInsideTheObjectGivesADefinedResult) {
 TEST(DetectorBadInput, BadConfigsAndDatabasesAreRefused) {
     EXPECT_THROW(Detector(ModelDatabase{}), std::invalid_argument);
     DetectorConfig config;
-    config.top_k = 0;
+    config.retrieval.top_k = 0;
     EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
     config = {};
-    config.score_radius = 0;
+    config.verification.score_radius = 0;
     EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
     config = {};
-    config.min_score = std::numeric_limits<double>::quiet_NaN();
+    config.decision.min_score = std::numeric_limits<double>::quiet_NaN();
     EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
 }
 

@@ -56,9 +56,22 @@ ClusterRecord make_cluster(std::optional<std::string> truth, bool kept, std::opt
     return cluster;
 }
 
+/// A candidate that passes the one-way (and two-way) verification of the default rule as asked:
+/// one that should not is left unaligned; the scores must agree with the two-way flag.
 CandidateRecord candidate(float distance, const char* object_class, bool one_way, bool two_way, double score,
                           double two_way_score) {
-    return {distance, object_class, one_way, two_way, score, two_way_score};
+    CandidateRecord c;
+    c.vfh_distance = distance;
+    c.object_class = object_class;
+    c.alignment = one_way ? AlignmentVerdict::aligned : AlignmentVerdict::tilted;
+    c.score = score;
+    c.two_way_score = two_way_score;
+    c.unoccluded_points = 500;
+    DecisionRule rule;
+    rule.use_two_way_score = false;
+    EXPECT_EQ(judge(c, rule) == CandidateVerdict::verified, one_way) << "score " << score;
+    EXPECT_EQ(judge(c, DecisionRule{}) == CandidateVerdict::verified, two_way) << "two-way score " << two_way_score;
+    return c;
 }
 
 TEST(Classify, EachMethodReadsItsPartOfTheRecord) {
@@ -180,8 +193,10 @@ TEST(RocAccumulator, EveryVertexCountsWhatClassifyGivesAtItsThreshold) {
         std::vector<CandidateRecord> candidates;
         for (int k = 0; k < 60; ++k) {
             const bool one_way = coin(random) == 1;
+            const double two_way_score = 0.3 + 0.1 * rank(random);
             candidates.push_back(candidate(static_cast<float>(distance(random)), classes[k % 3], one_way,
-                                           one_way && coin(random) == 1, 0.5 + 0.1 * rank(random), 0.5 + 0.1 * rank(random)));
+                                           one_way && two_way_score >= DecisionRule{}.min_two_way_score,
+                                           0.6 + 0.1 * rank(random), two_way_score));
         }
         std::sort(candidates.begin(), candidates.end(),
                   [](const CandidateRecord& a, const CandidateRecord& b) { return a.vfh_distance < b.vfh_distance; });

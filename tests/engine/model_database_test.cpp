@@ -189,7 +189,7 @@ TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhPerEntry) {
         EXPECT_LT((e.centroid.cast<double>() - points.cast<double>().rowwise().mean()).norm(), 1e-6);
         // The stored VFH is the kernel's, from normals among the entry's own points.
         const SurfaceNormals normals =
-            estimate_cluster_normals(full.points, e.points, {0, config.normal_radius_m, full.viewpoint});
+            estimate_cluster_normals(full.points, e.points, {0, config.features.normal_radius_m, full.viewpoint});
         VfhParams params;
         params.viewpoint = full.viewpoint;
         const VfhHistogram expected = compute_vfh(points, normals.normals, params);
@@ -225,10 +225,10 @@ TEST(ModelDatabase, RefusesBadViewsAndParameters) {
     views[0].points = box_surface({0, 0, 0}, {0.02f, 0.02f, 0.02f});  // a handful of points
     EXPECT_THROW(build_model_database(views), std::invalid_argument);
     DatabaseConfig bad;
-    bad.normal_radius_m = 0;
+    bad.features.normal_radius_m = 0;
     EXPECT_THROW(build_model_database(two_class_views(), bad), std::invalid_argument);
     bad = {};
-    bad.min_points = 1;
+    bad.features.min_points = 1;
     EXPECT_THROW(build_model_database(two_class_views(), bad), std::invalid_argument);
     EXPECT_TRUE(build_model_database(std::span<const ModelView>{}).entries.empty());
 }

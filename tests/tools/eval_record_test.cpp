@@ -18,8 +18,15 @@ ScanRecord sample_record() {
     cluster.kept = true;
     cluster.nearest_full = NearestModel{0.25f, "chair"};
     cluster.nearest_any = NearestModel{0.125f, "table"};
-    cluster.candidates.push_back({0.125f, "table", true, false, 0.7, 0.25, std::nullopt});
-    cluster.candidates.push_back({0.5f, "chair", true, true, 0.8, 0.625, FloorPose{{1.5f, -2.0f, 0.0f}, 0.5f}});
+    CandidateRecord table;
+    static_cast<CandidateEvidence&>(table) = {0.125f, AlignmentVerdict::aligned, 0.7, 0.25, 300};
+    table.object_class = "table";
+    cluster.candidates.push_back(table);
+    CandidateRecord chair;
+    static_cast<CandidateEvidence&>(chair) = {0.5f, AlignmentVerdict::tilted, 0.0, 0.0, 0};
+    chair.object_class = "chair";
+    chair.object_pose = FloorPose{{1.5f, -2.0f, 0.0f}, 0.5f};
+    cluster.candidates.push_back(chair);
     record.clusters.push_back(cluster);
     record.clusters.push_back(ClusterRecord{});
     record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1}, true});
@@ -33,6 +40,8 @@ TEST(EvalRecord, ALineReadsBackToTheSameRecord) {
     ASSERT_EQ(read.clusters.size(), 2u);
     EXPECT_EQ(read.clusters[0].truth.furniture_class, std::optional<std::string>("chair"));
     ASSERT_EQ(read.clusters[0].candidates.size(), 2u);
+    EXPECT_EQ(read.clusters[0].candidates[0].unoccluded_points, 300u);
+    EXPECT_EQ(read.clusters[0].candidates[1].alignment, AlignmentVerdict::tilted);
     ASSERT_TRUE(read.clusters[0].candidates[1].object_pose.has_value());
     EXPECT_FLOAT_EQ(read.clusters[0].candidates[1].object_pose->position.y(), -2.0f);
     EXPECT_FALSE(read.clusters[1].nearest_full.has_value());
@@ -69,6 +78,15 @@ TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
     line = good;
     line["furniture"][0]["symmetry"] = -2;
     EXPECT_EQ(refusal(line), "/furniture/0/symmetry: negative");
+    line = good;
+    line["clusters"][0]["candidates"][0][2] = "verified";
+    EXPECT_EQ(refusal(line), "/clusters/0/candidates/0/2: not an alignment verdict");
+    line = good;
+    line["clusters"][0]["candidates"][0][3] = 1.5;
+    EXPECT_EQ(refusal(line), "/clusters/0/candidates/0/3: not in [0, 1]");
+    line = good;
+    line.erase("record");  // a line of an older vpod
+    EXPECT_NE(refusal(line).find("run the evaluation again"), std::string::npos) << refusal(line);
     EXPECT_EQ(refusal(nlohmann::json::array()), "/: missing \"clusters\"");
     EXPECT_EQ(refusal(good), "");
 }

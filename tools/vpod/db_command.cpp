@@ -4,6 +4,7 @@
 // (data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/model_database.hpp"
@@ -162,13 +163,18 @@ std::string summary(const ModelDatabase& db) {
 void run_build(DbBuildOptions options) {
     if (options.models.empty() == !options.use_default)
         throw CLI::ValidationError("db build", "give exactly one of --models DIR and --default");
-    options.config.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
+    options.config.features.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
                                                    : std::nullopt;
     const auto start = std::chrono::steady_clock::now();
     const std::vector<ModelView> views =
         options.use_default ? default_views(options.reference, options.seed) : views_from_folder(options.models);
     const auto acquired = std::chrono::steady_clock::now();
-    const ModelDatabase db = build_model_database(views, options.config);
+    ModelDatabase db;
+    try {
+        db = build_model_database(views, options.config);
+    } catch (const std::invalid_argument& error) {
+        throw CLI::ValidationError("db build", error.what());
+    }
     const std::string bytes = encode_database(db);
     write_file_atomically(options.out, bytes);
     const auto done = std::chrono::steady_clock::now();
@@ -207,9 +213,7 @@ void run_info(const DbInfoOptions& options) {
              {{"step_m", c.partial.step_m},
               {"min_extent_m", c.partial.min_extent_m},
               {"max_extent_m", c.partial.max_extent_m},
-              {"normal_radius_m", c.normal_radius_m},
-              {"voxel_leaf_m", c.voxel_grid ? nlohmann::json(c.voxel_grid->leaf_size) : nlohmann::json(nullptr)},
-              {"min_points", c.min_points}}},
+              {"features", feature_recipe_json(c.features)}}},
             {"classes", classes}};
         std::cout << info.dump(2) << "\n";
         return;
@@ -219,10 +223,9 @@ void run_info(const DbInfoOptions& options) {
     std::printf("  %zu full models (%zu points), %zu partial models, %zu VFH rows\n", db.full_models.size(), points,
                 db.entries.size() - db.full_models.size(), db.vfh.rows());
     const DatabaseConfig& c = db.config;
-    std::printf("  cuts: step %.3g m until %.3g-%.3g m remain; normals r = %.3g m; voxel leaf %.3g m (0: none)\n",
-                static_cast<double>(c.partial.step_m), static_cast<double>(c.partial.min_extent_m),
-                static_cast<double>(c.partial.max_extent_m), static_cast<double>(c.normal_radius_m),
-                c.voxel_grid ? static_cast<double>(c.voxel_grid->leaf_size) : 0.0);
+    std::printf("  cuts: step %.3g m until %.3g-%.3g m remain\n", static_cast<double>(c.partial.step_m),
+                static_cast<double>(c.partial.min_extent_m), static_cast<double>(c.partial.max_extent_m));
+    std::printf("  features: %s\n", feature_recipe_json(c.features).dump().c_str());
     std::printf("  %-10s %6s %6s %6s %6s %6s\n", "class", "full", "bottom", "left", "right", "total");
     for (std::size_t k = 0; k < db.classes.size(); ++k) {
         const auto& n = counts[k];
@@ -251,11 +254,16 @@ void add_db_command(CLI::App& app) {
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     b->add_option("--max-extent", build->config.partial.max_extent_m, "Upper end of t: cutting stops within it (m)")
         ->capture_default_str()->check(CLI::PositiveNumber);
-    b->add_option("--normal-radius", build->config.normal_radius_m, "Normal estimation radius for the VFHs (m)")
+    b->add_option("--normal-radius", build->config.features.normal_radius_m, "Normal estimation radius for the VFHs (m)")
         ->capture_default_str()->check(CLI::PositiveNumber);
+    b->add_option("--normal-k", build->config.features.normal_k,
+                  "Normals from the k nearest points instead of a radius (0: the radius)")
+        ->capture_default_str()->check(CLI::Range(std::size_t{0}, std::size_t{1000}));
     b->add_option("--leaf", build->leaf_m, "Voxel grid leaf applied to each view first (m); 0 keeps every point")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
-    b->add_option("--min-points", build->config.min_points, "Leave out cuts with fewer points")->capture_default_str();
+    b->add_option("--min-points", build->config.features.min_points,
+                  "Leave out cuts with fewer points (or points with a normal)")
+        ->capture_default_str()->check(CLI::Range(std::size_t{2}, std::size_t{1} << 32));
     b->callback([build] { run_build(*build); });
 
     auto info = std::make_shared<DbInfoOptions>();

@@ -4,6 +4,8 @@
 // ground truth (`vpod scan` writes both).
 
 #include "commands.hpp"
+#include "detection_json.hpp"
+#include "detector_options.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/detector.hpp"
@@ -35,16 +37,9 @@ struct DetectOptions {
     std::string truth;
     std::vector<double> sensor_pose;
     CloudFrame frame = CloudFrame::world;
-    DetectorConfig config;
-    bool one_way = false;
+    DetectorOptions detector;
+    bool explain = false;
 };
-
-json matrix_json(const Eigen::Matrix4f& m) {
-    json values = json::array();
-    for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) values.push_back(m(r, c));
-    return values;
-}
 
 Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& scan) {
     Eigen::Vector3d origin = scan.viewpoint.origin;
@@ -67,39 +62,15 @@ Points mapped_model(const Detector& detector, const Candidate& candidate) {
 
 json detections_json(const DetectOptions& options, const Detector& detector, const DetectionResult& result,
                      const Eigen::Isometry3f& pose) {
-    const ModelDatabase& database = detector.database();
     json detections = json::array();
-    for (const Detection& detection : result.detections) {
-        json item = {{"cluster", detection.cluster},
-                     {"class", detection.object_class ? json(*detection.object_class) : json(nullptr)}};
-        const Candidate* best = detection.best_candidate();
-        if (best) {
-            const ModelEntry& entry = database.entries[best->entry];
-            item["model"] = database.full_models[best->full_model].name;
-            item["model_id"] = best->full_model;
-            item["entry"] = best->entry;
-            item["cut"] = cut_kind_name(entry.kind);
-            item["cut_m"] = entry.cut_m;
-            item["pose"] = matrix_json(best->pose);
-            item["score"] = best->score;
-            item["two_way_score"] = best->two_way_score;
-            item["vfh_distance"] = best->vfh_distance;
-            item["unoccluded_points"] = best->unoccluded_points;
-            item["verdict"] = candidate_verdict_name(best->verdict);
-        } else {
-            for (const char* key : {"model", "model_id", "entry", "cut", "cut_m", "pose", "score", "two_way_score",
-                                    "vfh_distance", "unoccluded_points", "verdict"})
-                item[key] = nullptr;
-        }
-        item["candidates"] = detection.candidates.size();
-        item["points"] = detection.points;
-        detections.push_back(std::move(item));
-    }
+    for (const Detection& detection : result.detections)
+        detections.push_back(detection_json(detector.database(), detection, options.explain));
     const DetectionTimings& t = result.timing;
     return {{"scan", options.scan},
             {"database", options.db},
             {"sensor_pose", matrix_json(pose.matrix())},
             {"frame", options.frame == CloudFrame::camera ? "camera" : "world"},
+            {"configuration", detector_config_json(detector.config())},
             {"clusters_found", result.clusters_found},
             {"segmented_points", result.segmented_points},
             {"detections", std::move(detections)},
@@ -210,10 +181,9 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
             std::snprintf(vfh, sizeof vfh, "%.0f", static_cast<double>(best->vfh_distance));
         }
         const std::string found_class = detection.object_class.value_or("-");
-        std::string outcome;
-        if (detection.object_class) {
-            if (truth_of_cluster.furniture_class && *detection.object_class == *truth_of_cluster.furniture_class) {
-                outcome = "correct";
+        const ClusterOutcome outcome = cluster_outcome(truth_of_cluster, detection.object_class);
+        switch (outcome) {
+            case ClusterOutcome::true_positive: {
                 ++true_positives;
                 found[label] = true;
                 // Footprint centre of the mapped model against the object's position.
@@ -222,19 +192,16 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
                 const json& p = object->second.at("position");
                 const Eigen::Vector2f truth_xy(p.at(0).get<float>(), p.at(1).get<float>());
                 std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_xy).norm()));
-            } else if (truth_of_cluster.furniture_class) {
-                outcome = "WRONG CLASS";
-                ++wrong_class;
-            } else {
-                outcome = "FALSE POSITIVE";
-                ++false_positives;
+                break;
             }
-        } else {
-            outcome = truth_of_cluster.furniture_class ? "MISSED" : "correct (none)";
+            case ClusterOutcome::wrong_class: ++wrong_class; break;
+            case ClusterOutcome::false_positive: ++false_positives; break;
+            case ClusterOutcome::missed:
+            case ClusterOutcome::true_negative: break;
         }
         std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-24s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, vfh, error,
-                    outcome.c_str());
+                    std::string(cluster_outcome_text(outcome)).c_str());
     }
     int furniture_count = 0;
     for (const auto& [id, object] : objects) {
@@ -252,12 +219,12 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
 void run_detect(DetectOptions& options) {
     const PointCloud scan = read_cloud(options.scan);
     const Eigen::Isometry3f pose = sensor_pose(options, scan);
-    options.config.use_two_way_score = !options.one_way;
     ModelDatabase database = load_database(options.db);
+    const DetectorConfig config = detector_config(options.detector, database);
     std::unique_ptr<Detector> detector;
     DetectionResult result;
     try {
-        detector = std::make_unique<Detector>(std::move(database), options.config);
+        detector = std::make_unique<Detector>(std::move(database), config);
         result = detector->detect(scan.points, pose, options.frame);
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("detect", error.what());
@@ -300,14 +267,10 @@ void add_detect_command(CLI::App& app) {
         ->transform(CLI::CheckedTransformer(std::map<std::string, CloudFrame>{{"world", CloudFrame::world},
                                                                               {"camera", CloudFrame::camera}}));
     command->add_option("--truth", options->truth, "Ground truth of the scan (`vpod scan`'s .gt.json): print a table");
-    command->add_option("--top-k", options->config.top_k, "Candidates per cluster")->capture_default_str();
-    command->add_option("--max-vfh-distance", options->config.max_vfh_distance, "VFH distance threshold");
-    command->add_option("--min-score", options->config.min_score, "One-way score to verify")->capture_default_str();
-    command->add_option("--min-two-way-score", options->config.min_two_way_score, "Two-way score to verify")
-        ->capture_default_str();
-    command->add_flag("--one-way", options->one_way, "Verify on the one-way score alone (the paper's)");
-    command->add_option("--min-evidence", options->config.min_evidence, "Unoccluded model points needed")
-        ->capture_default_str();
+    command->add_flag("--explain", options->explain,
+                      "List every candidate of every cluster with its model, cut, distance, tilt, floor offset, "
+                      "scores, evidence and verdict");
+    add_detector_options(*command, options->detector);
     command->callback([options] { run_detect(*options); });
 }
 

@@ -5,6 +5,8 @@
 // no rescan.
 
 #include "commands.hpp"
+#include "detection_json.hpp"
+#include "detector_options.hpp"
 
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
@@ -46,9 +48,20 @@ constexpr int kMaxFailedScansStatus = 100;
 
 struct EvalOptions {
     std::string scenes, manifest, db, out, shard;
-    int threads = 0;
     bool resume = false;
+    bool explain = false;
+    DetectorOptions detector;
 };
+
+/// What a run was made with: written to OUT/config.json, and each results line carries the
+/// fingerprint, so that --resume and merge never mix results of different runs.
+struct RunConfig {
+    std::string fingerprint;
+    DecisionRule rule;         ///< the detector's, which the VPOD methods replay
+    nlohmann::json document;  ///< config.json
+};
+
+constexpr const char* kConfigFile = "config.json";
 
 struct MergeOptions {
     std::vector<std::string> shards;
@@ -124,6 +137,55 @@ TruthScan read_scan_file(const fs::path& path) {
     return scan;
 }
 
+// ---- the configuration of a run ----
+
+RunConfig run_config(const DetectorConfig& config, const fs::path& database, std::uint64_t database_id) {
+    RunConfig run;
+    run.fingerprint = evaluation_fingerprint(config, database_id);
+    run.rule = config.decision;
+    char id[17];
+    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(database_id));
+    run.document = {{"fingerprint", run.fingerprint},
+                    {"database", database.string()},
+                    {"database_id", id},
+                    {"configuration", detector_config_json(config)}};
+    return run;
+}
+
+/// The run configuration a folder's config.json holds. Throws IoError naming the file.
+RunConfig read_run_config(const fs::path& folder) {
+    const fs::path file = folder / kConfigFile;
+    std::error_code error;
+    if (!fs::exists(file, error))
+        throw IoError(file, "missing: the folder holds no vpod eval run of this version (run the evaluation again)");
+    const json document = read_json_file(file);
+    RunConfig run;
+    try {
+        run.fingerprint = document.at("fingerprint").get<std::string>();
+        const json& decision = document.at("configuration").at("decision");
+        run.rule.min_evidence = decision.at("min_evidence").get<std::uint32_t>();
+        run.rule.min_score = decision.at("min_score").get<double>();
+        run.rule.use_two_way_score = decision.at("use_two_way_score").get<bool>();
+        run.rule.min_two_way_score = decision.at("min_two_way_score").get<double>();
+        validate_decision_rule(run.rule);
+    } catch (const std::exception& e) {
+        throw IoError(file, std::string("not a vpod eval configuration: ") + e.what());
+    }
+    run.document = document;
+    return run;
+}
+
+/// A results line made by another configuration or database would mix two experiments. An
+/// error line holds no results (a scan that could not be read), so it may come from any run.
+void check_fingerprint(const fs::path& file, const json& line, const RunConfig& run) {
+    if (line.contains("error")) return;
+    const auto config = line.find("config");
+    if (config == line.end() || !config->is_string() || config->get<std::string>() != run.fingerprint)
+        throw IoError(file, "item '" + line.value("item", std::string()) + "' was made with configuration " +
+                                (config != line.end() ? config->dump() : std::string("(none)")) + ", not this run's \"" +
+                                run.fingerprint + "\" (another database or other detector options: use another --out)");
+}
+
 // ---- the report ----
 
 struct Outcome {
@@ -133,13 +195,14 @@ struct Outcome {
 
 /// Streams the results files into one summary. An item in two files (overlapping shards) is an
 /// error: its scan would count twice.
-Outcome read_results(const std::vector<fs::path>& files) {
-    RocAccumulator accumulator;
+Outcome read_results(const std::vector<fs::path>& files, const RunConfig& run) {
+    RocAccumulator accumulator(run.rule);
     Outcome outcome;
     std::set<std::string> seen;
     for (const fs::path& file : files)
         for_each_result(file, [&](const json& line) {
             const std::string item = line.value("item", std::string());
+            check_fingerprint(file, line, run);
             if (!seen.insert(item).second) throw IoError(file, "item '" + item + "' is in an earlier results file too");
             if (line.contains("error")) {
                 outcome.failed.push_back(item + ": " + line["error"].get<std::string>());
@@ -176,7 +239,7 @@ std::string roc_csv(const EvaluationSummary& summary) {
     return csv;
 }
 
-json summary_json(const Outcome& outcome) {
+json summary_json(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
     json methods = json::object();
     for (std::size_t m = 0; m < kMethods; ++m) {
@@ -202,7 +265,9 @@ json summary_json(const Outcome& outcome) {
             {"failed_scans", outcome.failed.size()},
             {"clusters", {{"furniture", s.furniture_clusters}, {"other", s.other_clusters}}},
             {"furniture_objects", {{"seen", s.furniture_seen}, {"with_own_cluster", s.furniture_with_own_cluster}}},
-            {"objects_found", std::move(objects)}};
+            {"objects_found", std::move(objects)},
+            {"fingerprint", run.fingerprint},
+            {"configuration", run.document.at("configuration")}};
 }
 
 void write_figure(const EvaluationSummary& s, const fs::path& out) {
@@ -231,7 +296,7 @@ void write_figure(const EvaluationSummary& s, const fs::path& out) {
 
 std::string percent(double rate) { return format("%.1f %%", 100 * rate); }
 
-std::string report_md(const Outcome& outcome) {
+std::string report_md(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
     const auto& m = s.methods;
     const MethodSummary& full = m[static_cast<std::size_t>(Method::vfh_full)];
@@ -302,16 +367,20 @@ std::string report_md(const Outcome& outcome) {
         r << "\n## Failed scans\n\n";
         for (const std::string& failure : outcome.failed) r << "- " << failure << "\n";
     }
+    r << "\n## Configuration\n\nFingerprint `" << run.fingerprint << "` (database and detector options; "
+      << "`--resume` and `vpod eval merge` accept only results with it).\n\n```json\n"
+      << run.document.at("configuration").dump(2) << "\n```\n";
     return r.str();
 }
 
 /// Writes every output of OUT from the results files; returns the number of failed scans.
-std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& out) {
-    const Outcome outcome = read_results(results);
+std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& out, const RunConfig& run) {
+    const Outcome outcome = read_results(results, run);
+    write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
     write_file_atomically(out / "roc.csv", roc_csv(outcome.summary));
-    write_file_atomically(out / "summary.json", summary_json(outcome).dump(2) + "\n");
+    write_file_atomically(out / "summary.json", summary_json(outcome, run).dump(2) + "\n");
     write_figure(outcome.summary, out);
-    write_file_atomically(out / "report.md", report_md(outcome));
+    write_file_atomically(out / "report.md", report_md(outcome, run));
     const EvaluationSummary& s = outcome.summary;
     std::printf("%zu scans (%zu failed), %zu furniture / %zu other clusters, best possible TPR %.3f\n", s.scans,
                 outcome.failed.size(), s.furniture_clusters, s.other_clusters, s.max_possible_tpr);
@@ -319,7 +388,7 @@ std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& 
         std::printf("  %-19s best TPR %.3f at FPR %.3f, TPR at 5%% FPR %.3f, AUC %.3f\n",
                     std::string(method_name(static_cast<Method>(m))).c_str(), s.methods[m].best_tpr,
                     s.methods[m].fpr_at_best_tpr, s.methods[m].tpr_at_fpr_5, s.methods[m].auc);
-    std::printf("wrote %s/{roc.csv,summary.json,roc.svg,roc.png,report.md}\n", out.string().c_str());
+    std::printf("wrote %s/{config.json,roc.csv,summary.json,roc.svg,roc.png,report.md}\n", out.string().c_str());
     return outcome.failed.size();
 }
 
@@ -356,17 +425,31 @@ void run_eval(const EvalOptions& options) {
     }
     items = shard_slice(items, shard);
 
-    DetectorConfig config;
+    std::uint64_t database_id = 0;
+    ModelDatabase database = load_database(options.db, &database_id);
+    DetectorConfig config = detector_config(options.detector, database);
     config.report_prefiltered = true;
+    const std::size_t threads = config.threads;  // the batch's workers; each detect runs in their arena
+    config.threads = 0;
+    const RunConfig run = run_config(config, options.db, database_id);
     std::unique_ptr<Detector> detector;
     try {
-        detector = std::make_unique<Detector>(load_database(options.db), config);
+        detector = std::make_unique<Detector>(std::move(database), config);
     } catch (const std::invalid_argument& error) {
         throw IoError(options.db, error.what());
     }
     const fs::path out = options.out;
     create_folder(out);
     const fs::path results = out / "results.jsonl";
+    if (options.resume) {
+        std::error_code missing;
+        if (fs::exists(out / kConfigFile, missing) && read_run_config(out).fingerprint != run.fingerprint)
+            throw IoError(out / kConfigFile, "the run in this folder was made with configuration " +
+                                                 read_run_config(out).fingerprint + ", not this run's " + run.fingerprint +
+                                                 " (another database or other detector options: use another --out)");
+        if (fs::exists(results, missing)) for_each_result(results, [&](const json& line) { check_fingerprint(results, line, run); });
+    }
+    write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
 
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
@@ -376,12 +459,20 @@ void run_eval(const EvalOptions& options) {
         const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
         const DetectionResult result = detector->detect(scan.cloud.points, pose);
         json line = scan_record_json(make_scan_record(*detector, result, scan.cloud.label, scan.objects));
+        line["config"] = run.fingerprint;
         line["clusters_found"] = result.clusters_found;
         line["segmented_points"] = result.segmented_points;
+        if (options.explain) {
+            json explained = json::array();
+            for (const Detection& detection : result.detections)
+                explained.push_back(detection_json(detector->database(), detection, true));
+            for (json& detection : explained) detection.erase("points");
+            line["explain"] = std::move(explained);
+        }
         return line;
     };
     BatchOptions batch;
-    batch.threads = options.threads;
+    batch.threads = static_cast<int>(threads);
     batch.resume = options.resume;
     batch.progress = stderr_progress("scans");
     const BatchCounts counts = run_batch(items, work, results, batch);
@@ -389,14 +480,23 @@ void run_eval(const EvalOptions& options) {
     std::printf("shard %zu/%zu: %zu scans done, %zu failed, %zu skipped (resume) in %.1f s (%.2f scans/s)\n", shard.index,
                 shard.count, counts.done, counts.failed, counts.skipped, seconds,
                 seconds > 0 ? static_cast<double>(counts.done + counts.failed) / seconds : 0.0);
-    exit_for_failures(write_outputs({results}, out));
+    exit_for_failures(write_outputs({results}, out, run));
 }
 
 void run_merge(const MergeOptions& options) {
     std::vector<fs::path> results;
-    for (const std::string& shard : options.shards) results.push_back(fs::path(shard) / "results.jsonl");
+    std::optional<RunConfig> run;
+    for (const std::string& shard : options.shards) {
+        results.push_back(fs::path(shard) / "results.jsonl");
+        RunConfig shard_run = read_run_config(shard);
+        if (run && shard_run.fingerprint != run->fingerprint)
+            throw IoError(fs::path(shard) / kConfigFile, "configuration " + shard_run.fingerprint + " differs from " +
+                                                              run->fingerprint + " of " + options.shards.front() +
+                                                              ": the shards are of different runs");
+        if (!run) run = std::move(shard_run);
+    }
     create_folder(options.out);
-    exit_for_failures(write_outputs(results, options.out));
+    exit_for_failures(write_outputs(results, options.out, *run));
 }
 
 }  // namespace
@@ -412,10 +512,11 @@ void add_eval_command(CLI::App& app) {
                      "Instead of --scenes: a file listing scans or scene files, one per line, relative to it");
     eval->add_option("--db", options->db, "Model database (.vpod, from `vpod db build`)");
     eval->add_option("--out", options->out, "Folder for results.jsonl, roc.csv, summary.json, roc.svg/png, report.md");
-    eval->add_option("--threads", options->threads, "Worker threads (0: all cores)")->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
     eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
     eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
+    eval->add_flag("--explain", options->explain,
+                   "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
+    add_detector_options(*eval, options->detector);
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
 
     auto merge = std::make_shared<MergeOptions>();

@@ -47,6 +47,11 @@ struct Reader {
         if (!std::isfinite(d)) fail("not finite");
         return d;
     }
+    double fraction(const json& v) const {
+        const double d = finite(v);
+        if (d < 0 || d > 1) fail("not in [0, 1]");
+        return d;
+    }
     float distance(const json& v) const {
         const double d = finite(v);
         if (d < 0 || d > std::numeric_limits<float>::max()) fail("not a distance >= 0");
@@ -80,7 +85,8 @@ json scan_record_json(const ScanRecord& record) {
             const json pose = k.object_pose ? json::array({k.object_pose->position.x(), k.object_pose->position.y(),
                                                            k.object_pose->position.z(), k.object_pose->yaw_rad})
                                             : json(nullptr);
-            candidates.push_back({k.vfh_distance, k.object_class, k.one_way, k.two_way, k.score, k.two_way_score, pose});
+            candidates.push_back({k.vfh_distance, k.object_class, alignment_verdict_name(k.alignment), k.score,
+                                  k.two_way_score, k.unoccluded_points, pose});
         }
         clusters.push_back({{"cluster", c.cluster},
                             {"points", c.points},
@@ -102,7 +108,7 @@ json scan_record_json(const ScanRecord& record) {
                              {"symmetry", f.object.symmetry},
                              {"own_cluster", f.own_cluster}});
     }
-    return {{"clusters", std::move(clusters)}, {"furniture", std::move(furniture)}};
+    return {{"record", kScanRecordFormat}, {"clusters", std::move(clusters)}, {"furniture", std::move(furniture)}};
 }
 
 ScanRecord scan_record_from_json(const json& line) {
@@ -110,6 +116,10 @@ ScanRecord scan_record_from_json(const json& line) {
     ScanRecord record;
     const Reader clusters = root.at("clusters");
     const json& cluster_list = clusters.array(root.get(line, "clusters"));
+    const json format = line.is_object() ? line.value("record", json(1)) : json(nullptr);
+    if (!format.is_number_unsigned() || format.get<std::uint64_t>() != kScanRecordFormat)
+        root.at("record").fail("record format " + format.dump() + ", this build reads " + std::to_string(kScanRecordFormat) +
+                               " (results of another vpod version: run the evaluation again)");
     for (std::size_t i = 0; i < cluster_list.size(); ++i) {
         const Reader r = clusters.at(i);
         const json& c = cluster_list[i];
@@ -117,8 +127,7 @@ ScanRecord scan_record_from_json(const json& line) {
         cluster.cluster = r.at("cluster").value<std::uint32_t>(r.get(c, "cluster"));
         cluster.points = r.at("points").value<std::uint32_t>(r.get(c, "points"));
         cluster.truth.object = r.at("object").value<std::uint32_t>(r.get(c, "object"));
-        cluster.truth.share = r.at("share").finite(r.get(c, "share"));
-        if (cluster.truth.share < 0 || cluster.truth.share > 1) r.at("share").fail("not in [0, 1]");
+        cluster.truth.share = r.at("share").fraction(r.get(c, "share"));
         if (const json& truth = r.get(c, "truth"); !truth.is_null())
             cluster.truth.furniture_class = r.at("truth").value<std::string>(truth);
         cluster.kept = r.at("kept").value<bool>(r.get(c, "kept"));
@@ -129,9 +138,16 @@ ScanRecord scan_record_from_json(const json& line) {
         for (std::size_t j = 0; j < candidate_list.size(); ++j) {
             const Reader k = candidates.at(j);
             const json& item = candidate_list[j];
-            CandidateRecord candidate{k.at(0).distance(k.get(item, 0)), k.at(1).value<std::string>(k.get(item, 1)),
-                                      k.at(2).value<bool>(k.get(item, 2)),  k.at(3).value<bool>(k.get(item, 3)),
-                                      k.at(4).finite(k.get(item, 4)),       k.at(5).finite(k.get(item, 5))};
+            CandidateRecord candidate;
+            candidate.vfh_distance = k.at(0).distance(k.get(item, 0));
+            candidate.object_class = k.at(1).value<std::string>(k.get(item, 1));
+            const std::optional<AlignmentVerdict> alignment =
+                alignment_verdict_from_name(k.at(2).value<std::string>(k.get(item, 2)));
+            if (!alignment) k.at(2).fail("not an alignment verdict");
+            candidate.alignment = *alignment;
+            candidate.score = k.at(3).fraction(k.get(item, 3));
+            candidate.two_way_score = k.at(4).fraction(k.get(item, 4));
+            candidate.unoccluded_points = k.at(5).value<std::uint32_t>(k.get(item, 5));
             if (const json& pose = k.get(item, 6); !pose.is_null())
                 candidate.object_pose = pose_from(k.at(6), k.at(6).array(pose), k.at(6).get(pose, 3));
             cluster.candidates.push_back(std::move(candidate));

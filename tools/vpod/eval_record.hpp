@@ -9,12 +9,17 @@
 
 namespace vpod::cli {
 
-/// {"clusters": [...], "furniture": [...]} (the caller adds "item" and its own keys).
+/// The layout of a record's candidates: 2 holds their evidence ([vfh distance, class, alignment
+/// verdict, score, two-way score, unoccluded points, object pose]) for decide() to replay.
+inline constexpr unsigned kScanRecordFormat = 2;
+
+/// {"record": 2, "clusters": [...], "furniture": [...]} (the caller adds "item" and its own keys).
 nlohmann::json scan_record_json(const ScanRecord& record);
 
 /// The record of a line scan_record_json wrote. Throws std::invalid_argument naming the
-/// first bad value (a JSON pointer): a missing key or wrong type, a negative or non-finite
-/// distance, a share outside [0, 1], a non-finite score or pose, a negative symmetry.
+/// first bad value (a JSON pointer): another record format, a missing key or wrong type, a
+/// negative or non-finite distance, a share or score outside [0, 1], an unknown alignment
+/// verdict, a non-finite pose, a negative symmetry.
 ScanRecord scan_record_from_json(const nlohmann::json& line);
 
 }  // namespace vpod::cli

@@ -4,7 +4,8 @@
 //   header (64 bytes): magic "VPODDB\r\n", u32 format version, u32 section count, u64 file
 //     size, u64 FNV-1a 64 of the section table, u64 FNV-1a 64 of the header's first 32 bytes
 //   section table: per section u32 id, u32 0, u64 offset, u64 size, u64 FNV-1a 64 of its bytes
-//   sections, each starting on a 64-byte boundary: meta (config, classes, names), full models
+//   sections, each starting on a 64-byte boundary: meta (cut parameters, the feature recipe,
+//     classes, names), full models
 //     (class, viewpoint, point range, object pose if known),
 //     points, entries, point masks (per entry a bit per point of its full model), vfh (rows x
 //     histogram_stride(308) floats, padding zero) and vfh group sums (HistogramMatrixView::
@@ -26,9 +27,10 @@
 
 namespace vpod {
 
-/// 2: full models carry their object pose (ModelView::object_pose); version 1 files are refused
-/// (rebuild them).
-inline constexpr std::uint32_t kDatabaseFormatVersion = 2;
+/// 3: the meta section records the whole feature recipe (normal k, VFH switches besides the
+/// leaf, normal radius and minimum points); 2 added each full model's object pose. Older files
+/// are refused (rebuild them).
+inline constexpr std::uint32_t kDatabaseFormatVersion = 3;
 
 /// The file's bytes. Throws std::invalid_argument for a database whose parts disagree (a row
 /// count that is not the entry count, an index past its full model's points).
@@ -37,12 +39,17 @@ std::string encode_database(const ModelDatabase& database);
 /// encode_database, written with write_file_atomically. Throws IoError or as encode_database.
 void save_database(const ModelDatabase& database, const std::filesystem::path& path);
 
-/// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and
-/// every VFH bin (finite, >= 0). Throws IoError.
-ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name);
+/// FNV-1a 64 of `bytes`: the file's checksum.
+std::uint64_t fnv1a_64(std::span<const std::byte> bytes);
 
-/// Reads and decodes a file. Throws IoError.
-ModelDatabase load_database(const std::filesystem::path& path);
+/// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and
+/// every VFH bin (finite, >= 0). With `content_id`, also returns what identifies the content:
+/// the section table's checksum, which covers every section's. Throws IoError.
+ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name,
+                              std::uint64_t* content_id = nullptr);
+
+/// Reads and decodes a file (content_id as decode_database). Throws IoError.
+ModelDatabase load_database(const std::filesystem::path& path, std::uint64_t* content_id = nullptr);
 
 /// The VFH matrix inside an image, without copying: the view points into `image`, which must
 /// outlive it and start on a 64-byte boundary. Checks the header, the table and the vfh and

@@ -1,28 +1,21 @@
 #pragma once
-// The VPOD detector (paper IV): segment a scan into clusters, match each kept cluster's VFH
-// against every full and partial model of the database, and verify the candidates against
-// the scan itself:
-//   1. match:    chi-squared top-k over the database's VFHs (k, a distance threshold);
-//   2. align:    the partial model is turned about the vertical through its centroid by the
-//                difference of the bearings under which the model and the cluster were seen
-//                (so the cluster is seen from the side the model was), its centroid moved onto
-//                the cluster's, then refined by ICP; a result tilted from upright beyond
-//                max_tilt_deg is rejected. The same transform maps the full model into the scan;
-//   3. occlude:  the full model's points hidden from the sensor by the world (the cluster
-//                itself left out) are removed;
-//   4. score:    the fraction of the remaining points with a scan point within score_radius,
-//                the two-way score (the fraction of the cluster explained by the model) and a
-//                minimum evidence count;
-//   5. decide:   the best verified candidate gives the cluster its class and pose; a cluster
-//                without one is left unclassified.
-// The world of steps 3-4 is the segmented scan (outliers removed, downsampled, floor removed),
-// and the mapped model loses its points below the segmentation's ground_z likewise, so the
-// model is compared with what the segmentation would have left of it.
+// The VPOD detector (paper IV): each stage a function over plain data in a header of its own,
+// composed by Detector::detect in the order they run:
+//   segment    segmentation.hpp   outliers, voxel grid, floor, Euclidean clusters, prefilter;
+//   describe   features.hpp       each kept cluster's normals and VFH, by the database's recipe;
+//   retrieve   retrieval.hpp      the top-k nearest database VFHs (full and partial models);
+//   align      verification.hpp   centroids together, bearing matched, ICP, tilt and floor tests;
+//   occlude    verification.hpp   the full model mapped into the scan, what the scene hides removed;
+//   score      verification.hpp   one-way and two-way scores, evidence;
+//   decide     decision.hpp       which candidates are verified, and which one gives the class.
+// A stage reads only what the stages before it produced, so a new one (fragment merging, other
+// scoring) goes between two others without touching them.
 
+#include "vpod/engine/decision.hpp"
 #include "vpod/engine/model_database.hpp"
+#include "vpod/engine/retrieval.hpp"
 #include "vpod/engine/segmentation.hpp"
-#include "vpod/kernels/icp.hpp"
-#include "vpod/kernels/occlusion.hpp"
+#include "vpod/engine/verification.hpp"
 #include "vpod/kernels/types.hpp"
 #include "vpod/kernels/vfh.hpp"
 
@@ -30,21 +23,20 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <limits>
+#include <memory>
 #include <optional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 namespace vpod {
 
 struct DetectorConfig {
-    /// Clustering stage (IV-B). Its voxel grid should be the database's (config.voxel_grid) so
-    /// that cluster and model VFHs compare like with like. The prefilter lets clusters start up
-    /// to 0.75 m above the floor (segment_scan's default: 0.3 m): bottom-cut partial models
-    /// stand for furniture whose lower part is hidden (a chair pushed under a table, a table
-    /// behind a chair shows only its top), and the floor offset check below still holds the
-    /// verified model to the floor.
+    /// Clustering stage (IV-B). Its voxel grid must be the database's (features.hpp): the
+    /// Detector refuses another; detector_defaults(database) starts from the right one. The
+    /// prefilter lets clusters start up to 0.75 m above the floor (segment_scan's default:
+    /// 0.3 m): bottom-cut partial models stand for furniture whose lower part is hidden (a chair
+    /// pushed under a table, a table behind a chair shows only its top), and the alignment's
+    /// floor-offset test still holds the verified model to the floor.
     ///
     /// Strays are removed by the radius filter (at least 2 other points within 5 cm), not the
     /// statistical one: the paper asks for points "not near any surface", which is the radius
@@ -58,77 +50,35 @@ struct DetectorConfig {
         config.prefilter.max_bottom_above_floor = 0.75f;
         return config;
     }();
-    /// Candidates per cluster: the k nearest VFHs, those farther than max_vfh_distance dropped.
-    std::size_t top_k = 8;
-    float max_vfh_distance = std::numeric_limits<float>::infinity();
-    /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
-    /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
-    /// verified pieces are the same as with 1,000 points.
-    IcpParams icp = [] {
-        IcpParams params;
-        params.max_source_points = 400;
-        params.coarse_source_points = 100;
-        return params;
-    }();
-    /// A candidate whose ICP rotation tips the model's up axis further than this is rejected
-    /// (degrees, in [0, 180]): furniture stands upright.
-    double max_tilt_deg = 10;
-    /// Models are acquired standing on the floor, and so is furniture in a scan: a candidate
-    /// whose alignment moves the model up or down by more than this (metres, >= 0; measured at
-    /// the matched model's centroid) is rejected. Without it a chair-back model fits a board
-    /// standing on the floor with the rest of the chair sunk below it, out of sight.
-    float max_floor_offset = 0.10f;
-    OcclusionParams occlusion;
-    /// A model point matches when a scan point lies within this radius (metres, > 0), and a
-    /// cluster point is explained when a visible model point does.
-    float score_radius = 0.02f;
-    /// Verified iff score >= min_score and (use_two_way_score: two_way_score >= min_two_way_score)
-    /// and at least min_evidence model points are left unoccluded. On data/office30 with the
-    /// default database (furniture types it has never seen) 0.6 / 0.5 verify 12 of 129 pieces
-    /// and no clutter; 0.5 / 0.4 verify 19 and one plant pot; 0.75 / 0.6 verify none.
-    double min_score = 0.6;
-    bool use_two_way_score = true;
-    double min_two_way_score = 0.5;
-    std::uint32_t min_evidence = 100;
+    RetrievalConfig retrieval;
+    VerificationConfig verification;
+    /// On data/office30 with the default database (furniture types it has never seen) 0.6 / 0.5
+    /// verify 12 of 129 pieces and no clutter; 0.5 / 0.4 verify 19 and one plant pot; 0.75 / 0.6
+    /// verify none.
+    DecisionRule decision;
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
-    /// candidates: what an evaluation of VFH without the prefilter needs (issue 6).
+    /// candidates: what an evaluation of VFH without the prefilter needs.
     bool report_prefiltered = false;
+    /// Worker threads of one detect call: 0 runs in the caller's oneTBB arena (all cores, unless
+    /// the caller runs it inside an arena of its own); N > 0 in an arena of N threads (at most
+    /// kMaxDetectorThreads), so that a perception stack can leave cores to its other nodes. The
+    /// result is the same for any N.
+    std::size_t threads = 0;
 };
+
+inline constexpr std::size_t kMaxDetectorThreads = 1024;
+
+/// The defaults, with the segmentation's voxel grid set to the database's feature recipe.
+DetectorConfig detector_defaults(const ModelDatabase& database);
+
+/// Throws std::invalid_argument naming the first bad value (top_k 0, negative or NaN
+/// thresholds, radius <= 0, ...).
+void validate_detector_config(const DetectorConfig& config);
 
 /// The frame the scan's points are in. world: z up, floor at z = 0 (vpod's scanner, `vpod
 /// acquire`). camera: the sensor's optical frame (z forward, y down, x right), as PCL's real
 /// scans are; sensor_pose then places the camera in the world.
 enum class CloudFrame { world, camera };
-
-/// Why a candidate was or was not verified, in the order the tests run.
-enum class CandidateVerdict : std::uint8_t {
-    verified,
-    icp_failed,       ///< fewer than 3 correspondences left
-    tilted,           ///< beyond max_tilt_deg
-    off_floor,        ///< moved vertically by more than max_floor_offset
-    little_evidence,  ///< fewer than min_evidence unoccluded model points
-    low_score,
-    low_two_way_score,
-};
-
-/// "verified", "icp_failed", "tilted", "off_floor", "little_evidence", "low_score",
-/// "low_two_way_score".
-std::string_view candidate_verdict_name(CandidateVerdict verdict);
-
-/// One database entry tried on a cluster.
-struct Candidate {
-    std::uint32_t entry = 0;       ///< ModelDatabase::entries index (full or partial model)
-    std::uint32_t full_model = 0;  ///< ModelDatabase::full_models index
-    float vfh_distance = 0;        ///< chi-squared distance of the entry's VFH to the cluster's
-    /// Full model points (as stored in the database) -> world: the rigid alignment.
-    Eigen::Matrix4f pose = Eigen::Matrix4f::Identity();
-    double tilt_deg = 0;
-    float floor_offset = 0;        ///< vertical move of the matched model's centroid (metres)
-    double score = 0;              ///< one-way score (0 when rejected before scoring)
-    double two_way_score = 0;
-    std::uint32_t unoccluded_points = 0;  ///< mapped full model points left after occlusion
-    CandidateVerdict verdict = CandidateVerdict::icp_failed;
-};
 
 /// One cluster that passed the prefilter (or any cluster, with report_prefiltered).
 struct Detection {
@@ -141,7 +91,7 @@ struct Detection {
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< of the segmented points, world frame
     /// Kept, unless report_prefiltered reports a dropped cluster (which has no candidates).
     PrefilterVerdict prefilter = PrefilterVerdict::Kept;
-    /// The cluster's VFH, the query of the match step; nullopt for a cluster too sparse for
+    /// The cluster's VFH, the query of the retrieval; nullopt for a cluster too sparse for
     /// normals (fewer valid normals than the database's min_points).
     std::optional<VfhHistogram> vfh;
     /// The class of the chosen candidate; nullopt when no candidate was verified.
@@ -156,7 +106,7 @@ struct Detection {
     const Candidate* best_candidate() const { return best ? &candidates[*best] : nullptr; }
 };
 
-/// Wall-clock milliseconds per stage of one detect call. Features (normals, VFH, top-k) and
+/// Wall-clock milliseconds per stage of one detect call. Features (describe and retrieve) and
 /// the world structures (occlusion BVH, radius grids, ICP indices) are built concurrently, so
 /// their times overlap; icp/occlusion/scoring are summed over all candidates and threads.
 struct DetectionTimings {
@@ -182,8 +132,15 @@ struct DetectionResult {
 class Detector {
 public:
     /// Throws std::invalid_argument for an empty database, one whose VFH rows are not its
-    /// entries, or a bad config value (top_k 0, negative or NaN thresholds, radius <= 0, ...).
-    explicit Detector(ModelDatabase database, DetectorConfig config = {});
+    /// entries, a bad config value (validate_detector_config), or a config whose segmentation
+    /// does not downsample on the database's voxel grid (cluster VFHs would not compare with
+    /// the models').
+    Detector(ModelDatabase database, DetectorConfig config);
+    /// With detector_defaults(database).
+    explicit Detector(ModelDatabase database);
+    ~Detector();
+    Detector(Detector&&) noexcept;
+    Detector& operator=(Detector&&) noexcept;
 
     /// Detects in one scan (NaN columns are skipped). sensor_pose maps the sensor frame to the
     /// world; in CloudFrame::world only its translation (the viewpoint) is used, in
@@ -198,8 +155,13 @@ public:
     const DetectorConfig& config() const noexcept { return config_; }
 
 private:
+    void start();  ///< the constructors' checks
+    DetectionResult detect_in_arena(const Points& scan, const Eigen::Isometry3f& sensor_pose, CloudFrame frame) const;
+
     ModelDatabase database_;
     DetectorConfig config_;
+    struct Arena;
+    std::unique_ptr<Arena> arena_;  ///< a oneTBB arena of config_.threads, when that is > 0
 };
 
 /// The rotation from the camera's optical axes (z forward, y down, x right) to a z-up sensor

@@ -10,16 +10,17 @@
 // that holds most of it, or, when neither does, non-furniture: calling it a chair is then a
 // false positive, and neither object has a cluster of its own (the paper's clustering error).
 //
-// Methods (the class a cluster gets at VFH threshold t; a distance d is within t when d <= t):
+// Methods (the class a cluster gets at VFH threshold t; a distance d is within t when d <= t),
+// each a configuration of the detector's own stages (MethodConfig): which candidates retrieval
+// proposes, whether the prefilter applies, and the decision rule (decision.hpp) that picks one:
 //   vfh_full            every cluster: the class of the nearest full-model VFH, if within t;
 //   vfh_full_prefilter  the same for the clusters the prefilter keeps (others: no class);
 //   vfh_partial         kept clusters: the class of the nearest entry (full or partial model);
-//   vpod                kept clusters: of the detector's candidates within t, the best that
-//                       passes the one-way verification (the paper's scoring), ranked by score;
-//   vpod_two_way        the same with the two-way score too (the detector's default), ranked by
-//                       score x two-way score.
-// A ClusterRecord holds just enough to replay all five at any t, so the ROC of a set of scans
-// is computed from their records alone (no rescan, no database).
+//   vpod                kept clusters: of the detector's candidates within t, the one decide()
+//                       chooses with the one-way score alone (the paper's scoring);
+//   vpod_two_way        the same with the two-way score too (the detector's default).
+// A ClusterRecord holds the candidates' evidence, so the ROC of a set of scans is computed from
+// their records alone (no rescan, no database), by the same decide() the detector runs.
 //
 // Rates: TPR = furniture clusters given their class / furniture clusters; FPR = non-furniture
 // clusters given any furniture class / non-furniture clusters (0 when a denominator is 0). A
@@ -27,6 +28,7 @@
 // at which some cluster's outcome changes, so the curve is exact (no grid whose resolution
 // would hide a step), at O(E log E) for E changes, a few per cluster.
 
+#include "vpod/engine/decision.hpp"
 #include "vpod/engine/detector.hpp"
 
 #include <Eigen/Geometry>
@@ -79,22 +81,32 @@ struct ClusterTruth {
 ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<const std::uint32_t> labels,
                            std::span<const TruthObject> objects);
 
+/// What giving a cluster a class (or none) amounts to against its truth.
+enum class ClusterOutcome : std::uint8_t {
+    true_positive,   ///< furniture given its class
+    wrong_class,     ///< furniture given the other furniture class: neither TP nor FP
+    false_positive,  ///< non-furniture given chair or table
+    missed,          ///< furniture given no class
+    true_negative,   ///< non-furniture given no furniture class
+};
+
+ClusterOutcome cluster_outcome(const ClusterTruth& truth, const std::optional<std::string>& object_class);
+
+/// "correct", "WRONG CLASS", "FALSE POSITIVE", "MISSED", "correct (none)".
+std::string_view cluster_outcome_text(ClusterOutcome outcome);
+
 /// A database entry nearest to a cluster's VFH.
 struct NearestModel {
     float distance = 0;
     std::string object_class;
 };
 
-/// One candidate of the detector, as much as the replay needs.
-struct CandidateRecord {
-    float vfh_distance = 0;
+/// One candidate of the detector: its evidence (what decide() reads), its class, and where it
+/// puts the object.
+struct CandidateRecord : CandidateEvidence {
     std::string object_class;
-    bool one_way = false;  ///< passes the geometric tests, the evidence and the one-way score
-    bool two_way = false;  ///< and the two-way score: the detector's verified
-    double score = 0;
-    double two_way_score = 0;
-    /// Where the candidate puts the object: the pose into the scan of the full model's object
-    /// frame; nullopt when the database does not know that frame.
+    /// The pose into the scan of the full model's object frame; nullopt when the database does
+    /// not know that frame.
     std::optional<FloorPose> object_pose = std::nullopt;
 };
 
@@ -132,8 +144,31 @@ inline constexpr std::size_t kMethods = 5;
 /// "vfh_full", "vfh_full_prefilter", "vfh_partial", "vpod", "vpod_two_way".
 std::string_view method_name(Method method);
 
+/// Where a method's candidates come from in a ClusterRecord.
+enum class RecordPool : std::uint8_t {
+    nearest_full_model,  ///< retrieval over full models, top 1
+    nearest_entry,       ///< retrieval over every entry, top 1
+    detector,            ///< the detector's top-k candidates, verified
+};
+
+/// A method as a configuration of the detector's stages.
+struct MethodConfig {
+    RecordPool pool = RecordPool::detector;
+    bool prefiltered = true;  ///< clusters the prefilter drops get no class
+    DecisionRule rule;        ///< verify = false for the VFH methods
+};
+
+/// The method's configuration; the VPOD methods take `detector_rule` (the detector's
+/// thresholds) with the two-way score off (vpod) or on (vpod_two_way).
+MethodConfig method_config(Method method, const DecisionRule& detector_rule = {});
+
+/// The candidates a pool holds for the cluster, by ascending VFH distance.
+std::vector<CandidateRecord> pool_candidates(const ClusterRecord& cluster, RecordPool pool);
+
 /// The class `method` gives the cluster at threshold t; nullopt for none.
-std::optional<std::string> classify(const ClusterRecord& cluster, Method method, float threshold);
+std::optional<std::string> classify(const ClusterRecord& cluster, const MethodConfig& method, float threshold);
+std::optional<std::string> classify(const ClusterRecord& cluster, Method method, float threshold,
+                                    const DecisionRule& detector_rule = {});
 
 /// A vertex of the ROC: the counts at every t in [threshold, next vertex's threshold).
 struct RocPoint {
@@ -184,9 +219,11 @@ bool pose_found(const FloorPose& estimate, const TruthObject& truth);
 
 /// Collects scan records one at a time (merge streams them from the results files) and keeps
 /// only counters and each cluster's outcome changes, a few bytes each. The summary depends on
-/// the set of records added, not on their order.
+/// the set of records added, not on their order. `detector_rule` is the rule of the detector
+/// that made the records (its thresholds set the VPOD methods').
 class RocAccumulator {
 public:
+    explicit RocAccumulator(const DecisionRule& detector_rule = {});
     void add(const ScanRecord& scan);
     EvaluationSummary summary() const;
 
@@ -196,6 +233,7 @@ private:
         std::int8_t true_positives;
         std::int8_t false_positives;
     };
+    std::array<MethodConfig, kMethods> methods_;
     std::array<std::vector<Change>, kMethods> changes_;
     EvaluationSummary counts_;
 };

@@ -13,10 +13,9 @@
 //   cut removes the points farthest to that side (an object half behind a wall).
 // Extents are measured on the points themselves; comparisons allow kExtentTolerance.
 
+#include "vpod/engine/features.hpp"
 #include "vpod/kernels/histogram_search.hpp"
 #include "vpod/kernels/types.hpp"
-#include "vpod/kernels/vfh.hpp"
-#include "vpod/kernels/voxel_grid.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -78,15 +77,9 @@ struct ModelView {
 
 struct DatabaseConfig {
     PartialModelParams partial;
-    /// Applied to each view first: the detector's segmentation downsamples scans at 1 cm, so
-    /// the models do too and their VFHs compare like with like. nullopt keeps every point.
-    std::optional<VoxelGridParams> voxel_grid = VoxelGridParams{};
-    /// Normals for the VFH: the neighbours within this radius among the entry's own points
-    /// (a cut model's edge sees what an occluded cluster's edge sees), oriented to the viewpoint.
-    float normal_radius_m = 0.03f;
-    /// A cut with fewer points, or fewer points with a normal, is left out (its VFH says
-    /// little); a full model with fewer is an error. At least 2.
-    std::size_t min_points = 50;
+    /// How each view is downsampled and each entry described (the detector takes the same
+    /// recipe from the database: features.hpp).
+    FeatureRecipe features;
 };
 
 /// A full model kept for verification: its downsampled points, where it was seen from.
@@ -109,8 +102,8 @@ struct ModelEntry {
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< mean of those points
 };
 
-/// The database: row i of `vfh` is the VFH (VfhParams defaults, the full model's viewpoint)
-/// of entries[i]. Entries come view by view, each full model before its cuts.
+/// The database: row i of `vfh` is the VFH (config.features, the full model's viewpoint) of
+/// entries[i]. Entries come view by view, each full model before its cuts.
 struct ModelDatabase {
     std::vector<std::string> classes;  ///< sorted, unique
     std::vector<FullModel> full_models;
@@ -125,9 +118,10 @@ struct ModelDatabase {
 };
 
 /// Builds the database from full-model views, in order. Deterministic for any thread count.
-/// Throws std::invalid_argument for an empty class, a view with fewer than config.min_points
-/// points (or points with a normal) after downsampling, bad parameters (as partial_models, normal_radius_m <= 0,
-/// min_points < 2), or more than 2^32 - 1 points or entries.
+/// Throws std::invalid_argument for an empty class, a view with fewer than
+/// config.features.min_points points (or points with a normal) after downsampling, bad
+/// parameters (as partial_models, validate_feature_recipe), or more than 2^32 - 1 points or
+/// entries.
 ModelDatabase build_model_database(std::span<const ModelView> views, const DatabaseConfig& config = {});
 
 }  // namespace vpod

@@ -1,0 +1,61 @@
+#pragma once
+// The describe stage: how a set of points becomes the VFH that retrieval compares. The model
+// database and the detector must compute it the same way, or cluster and model VFHs do not
+// compare like with like; so there is one recipe, the database records it (`.vpod`), and the
+// detector takes it from the database it is given.
+
+#include "vpod/kernels/types.hpp"
+#include "vpod/kernels/vfh.hpp"
+#include "vpod/kernels/voxel_grid.hpp"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <optional>
+
+namespace vpod {
+
+/// The switches of compute_vfh that change the histogram (VfhParams, PCL's defaults).
+struct VfhSwitches {
+    bool normalize_bins = true;
+    bool normalize_distances = false;
+    bool fill_size_component = false;
+
+    bool operator==(const VfhSwitches&) const = default;
+};
+
+struct FeatureRecipe {
+    /// Applied to a model view before anything else, and by the detector's segmentation to a
+    /// scan: both downsample on the same grid. nullopt keeps every point.
+    std::optional<VoxelGridParams> voxel_grid = VoxelGridParams{};
+    /// Normals for the VFH from the neighbours among the described points only (a cut model's
+    /// edge sees what an occluded cluster's edge sees), oriented to the viewpoint: the k nearest
+    /// when normal_k > 0, else those within normal_radius_m (NormalParams' rule).
+    float normal_radius_m = 0.03f;
+    std::size_t normal_k = 0;
+    VfhSwitches vfh;
+    /// Fewer points with a normal than this (>= 2): no descriptor. A VFH over a handful of
+    /// normals says little, and the database leaves such cuts out.
+    std::size_t min_points = 50;
+
+    bool operator==(const FeatureRecipe& other) const {
+        const auto same_grid = [](const std::optional<VoxelGridParams>& a, const std::optional<VoxelGridParams>& b) {
+            return a.has_value() == b.has_value() &&
+                   (!a || (a->leaf_size == b->leaf_size && a->min_points_per_voxel == b->min_points_per_voxel));
+        };
+        return same_grid(voxel_grid, other.voxel_grid) && normal_radius_m == other.normal_radius_m &&
+               normal_k == other.normal_k && vfh == other.vfh && min_points == other.min_points;
+    }
+};
+
+/// Throws std::invalid_argument naming the field: a leaf that is not finite and > 0, a radius
+/// that is not finite and > 0 (when normal_k is 0), min_points < 2.
+void validate_feature_recipe(const FeatureRecipe& recipe);
+
+/// The VFH of points.col(i) for i in `indices`, seen from `viewpoint`, or nullopt when fewer
+/// than recipe.min_points of them get a normal. The points are taken as they are: downsampling
+/// (recipe.voxel_grid) is the caller's, done once for a whole scan or view.
+std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices,
+                                            const Eigen::Vector3f& viewpoint, const FeatureRecipe& recipe);
+
+}  // namespace vpod

@@ -1,0 +1,149 @@
+#pragma once
+// The verify stages (paper IV-C to IV-E), one candidate at a time: align the matched model to
+// its cluster, map the full model into the scan, remove what the scene hides from the sensor,
+// and measure how well the rest agrees with what the sensor saw. What a candidate gets here is
+// evidence; whether that is enough is the decision's (decision.hpp).
+//
+// The world is the segmented scan (outliers removed, downsampled, floor removed), and the mapped
+// model loses its points below the segmentation's floor height likewise, so that the model is
+// compared with what the segmentation would have left of it.
+
+#include "vpod/engine/decision.hpp"
+#include "vpod/engine/model_database.hpp"
+#include "vpod/kernels/icp.hpp"
+#include "vpod/kernels/occlusion.hpp"
+#include "vpod/kernels/scoring.hpp"
+#include "vpod/kernels/types.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace vpod {
+
+struct AlignmentConfig {
+    /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
+    /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
+    /// verified pieces are the same as with 1,000 points.
+    IcpParams icp = [] {
+        IcpParams params;
+        params.max_source_points = 400;
+        params.coarse_source_points = 100;
+        return params;
+    }();
+    /// A result whose rotation tips the model's up axis further than this is rejected
+    /// (degrees, in [0, 180]): furniture stands upright.
+    double max_tilt_deg = 10;
+    /// Models are acquired standing on the floor, and so is furniture in a scan: a result that
+    /// moves the model up or down by more than this (metres, >= 0; measured at the matched
+    /// model's centroid) is rejected. Without it a chair-back model fits a board standing on
+    /// the floor with the rest of the chair sunk below it, out of sight.
+    float max_floor_offset = 0.10f;
+};
+
+struct VerificationConfig {
+    AlignmentConfig alignment;
+    /// The cone and gap of the line-of-sight test (IV-D).
+    OcclusionParams occlusion;
+    /// A model point matches when a scan point lies within this radius (metres, > 0), and a
+    /// cluster point is explained when an unoccluded model point does (IV-E).
+    float score_radius = 0.02f;
+};
+
+/// Throws std::invalid_argument naming the bad value.
+void validate_verification_config(const VerificationConfig& config);
+
+/// What one scan offers every candidate, built once per scan: the occlusion scene of the world,
+/// a radius grid of it for the one-way score, and for each cluster that will be verified its
+/// points, centroid, ICP index and radius grid (two-way score). Const members are thread-safe.
+class VerificationWorld {
+public:
+    /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of
+    /// the world when one of its own candidates is tested, as the paper does, with their
+    /// `centroids` (SegmentedCluster's); `verified[c]`: whether cluster c will have candidates
+    /// (others get no per-cluster structures); `floor_z`: mapped model points below it are
+    /// dropped. Throws std::invalid_argument for spans of different sizes, and as
+    /// OcclusionScene, RadiusGrid and validate_verification_config do.
+    VerificationWorld(const Points& world, std::span<const Indices> clusters,
+                      std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
+                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config);
+    ~VerificationWorld();
+    VerificationWorld(VerificationWorld&&) noexcept;
+    VerificationWorld& operator=(VerificationWorld&&) noexcept;
+
+    const Eigen::Vector3f& viewpoint() const noexcept;
+    float floor_z() const noexcept;
+    const VerificationConfig& config() const noexcept;
+    std::size_t cluster_count() const noexcept;
+
+private:
+    friend struct VerificationWorldAccess;
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+/// The alignment of one candidate (IV-C).
+struct Alignment {
+    /// Full model points (as stored in the database) -> world.
+    Eigen::Matrix4f pose = Eigen::Matrix4f::Identity();
+    double tilt_deg = 0;
+    float floor_offset = 0;  ///< vertical move of the matched model's centroid (metres)
+    AlignmentVerdict verdict = AlignmentVerdict::icp_failed;
+};
+
+/// The matched entry is turned about the vertical through its centroid by the difference of
+/// the bearings under which the model and the cluster were seen (so the cluster is seen from
+/// the side the model was), its centroid moved onto the cluster's, and refined by ICP onto the
+/// cluster's points; then the tilt and floor-offset limits are applied. Cluster c must be one
+/// the world verifies (std::invalid_argument otherwise).
+Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, const VerificationWorld& world,
+                          std::size_t c);
+
+/// The full model mapped into the scan, less its points below the floor height, and which of
+/// them the sensor could see (IV-D) with cluster c left out of the world.
+struct VisibleModel {
+    Points points;
+    std::vector<std::uint8_t> visible;
+    std::uint32_t visible_count = 0;
+};
+
+VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose, const VerificationWorld& world,
+                           std::size_t c);
+
+/// The one-way score, the two-way score against cluster c, and the evidence count (IV-E).
+struct Scores {
+    double score = 0;
+    double two_way_score = 0;
+    std::uint32_t unoccluded_points = 0;
+};
+
+Scores score_model(const VisibleModel& model, const VerificationWorld& world, std::size_t c);
+
+/// Wall-clock milliseconds of one candidate's stages.
+struct VerificationTimes {
+    double alignment_ms = 0;
+    double occlusion_ms = 0;
+    double scoring_ms = 0;
+};
+
+/// A candidate as verification leaves it: the entry it came from, its alignment and evidence.
+struct Candidate : CandidateEvidence {
+    std::uint32_t entry = 0;       ///< ModelDatabase::entries index (full or partial model)
+    std::uint32_t full_model = 0;  ///< ModelDatabase::full_models index
+    /// Full model points (as stored in the database) -> world: the rigid alignment.
+    Eigen::Matrix4f pose = Eigen::Matrix4f::Identity();
+    double tilt_deg = 0;
+    float floor_offset = 0;
+    /// judge() under the detector's rule.
+    CandidateVerdict verdict = CandidateVerdict::icp_failed;
+};
+
+/// align_candidate, then (when aligned) occlude_model and score_model, for the retrieved
+/// `match` on cluster c. The verdict is left to the caller's rule.
+Candidate verify_candidate(const ModelDatabase& database, const Match& match, const VerificationWorld& world,
+                           std::size_t c, VerificationTimes* times = nullptr);
+
+}  // namespace vpod

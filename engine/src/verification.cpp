@@ -1,0 +1,178 @@
+#include "vpod/engine/verification.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace vpod {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+struct VerificationWorld::Impl {
+    struct Cluster {
+        Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+        Points points;
+        std::unique_ptr<PointIndex> icp_target;
+        std::unique_ptr<RadiusGrid> grid;
+    };
+
+    VerificationConfig config;
+    Eigen::Vector3f viewpoint;
+    float floor_z;
+    OcclusionScene occlusion;
+    RadiusGrid world_grid;
+    std::vector<Cluster> clusters;
+
+    Impl(const Points& world, std::span<const Indices> cluster_indices, const Eigen::Vector3f& view, float floor,
+         const VerificationConfig& c)
+        : config(c),
+          viewpoint(view),
+          floor_z(floor),
+          occlusion(world, cluster_indices, view, c.occlusion),
+          world_grid(world, c.score_radius),
+          clusters(cluster_indices.size()) {}
+
+    const Cluster& verified_cluster(std::size_t c) const {
+        if (c >= clusters.size() || !clusters[c].icp_target)
+            throw std::invalid_argument("VerificationWorld: cluster " + std::to_string(c) + " is not verified");
+        return clusters[c];
+    }
+};
+
+struct VerificationWorldAccess {
+    static const auto& of(const VerificationWorld& world) { return *world.impl_; }
+};
+
+void validate_verification_config(const VerificationConfig& c) {
+    const auto fail = [](const std::string& what) { throw std::invalid_argument("verification: " + what); };
+    if (!(c.alignment.max_tilt_deg >= 0 && c.alignment.max_tilt_deg <= 180)) fail("max_tilt_deg must be in [0, 180]");
+    if (!(c.alignment.max_floor_offset >= 0)) fail("max_floor_offset must be >= 0");
+    if (!(c.alignment.icp.max_correspondence_distance > 0) || !std::isfinite(c.alignment.icp.max_correspondence_distance))
+        fail("the ICP correspondence distance must be finite and > 0");
+    if (c.alignment.icp.coarse_source_points < 3) fail("the ICP coarse phase needs at least 3 points");
+    if (!(c.score_radius > 0) || !std::isfinite(c.score_radius)) fail("score_radius must be finite and > 0");
+    if (!(c.occlusion.cone_half_angle_deg > 0 && c.occlusion.cone_half_angle_deg <= 10))
+        fail("the occlusion cone half-angle must be in (0, 10] degrees");
+    if (!(c.occlusion.min_gap >= 0) || !std::isfinite(c.occlusion.min_gap)) fail("the occlusion gap must be finite and >= 0");
+}
+
+VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
+                                     std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
+                                     const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
+    validate_verification_config(config);
+    if (verified.size() != clusters.size() || centroids.size() != clusters.size())
+        throw std::invalid_argument("VerificationWorld: one centroid and one verified flag per cluster are needed");
+    impl_ = std::make_unique<Impl>(world, clusters, viewpoint, floor_z, config);
+    tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
+        Impl::Cluster& cluster = impl_->clusters[c];
+        cluster.centroid = centroids[c];
+        if (!verified[c]) return;
+        cluster.points = select_points(world, clusters[c]);
+        cluster.icp_target = std::make_unique<PointIndex>(cluster.points);
+        cluster.grid = std::make_unique<RadiusGrid>(cluster.points, config.score_radius);
+    });
+}
+
+VerificationWorld::~VerificationWorld() = default;
+VerificationWorld::VerificationWorld(VerificationWorld&&) noexcept = default;
+VerificationWorld& VerificationWorld::operator=(VerificationWorld&&) noexcept = default;
+
+const Eigen::Vector3f& VerificationWorld::viewpoint() const noexcept { return impl_->viewpoint; }
+float VerificationWorld::floor_z() const noexcept { return impl_->floor_z; }
+const VerificationConfig& VerificationWorld::config() const noexcept { return impl_->config; }
+std::size_t VerificationWorld::cluster_count() const noexcept { return impl_->clusters.size(); }
+
+Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_index, const VerificationWorld& world,
+                          std::size_t c) {
+    const auto& w = VerificationWorldAccess::of(world);
+    const auto& cluster = w.verified_cluster(c);
+    const AlignmentConfig& config = w.config.alignment;
+    const ModelEntry& entry = database.entries.at(entry_index);
+    const FullModel& full = database.full_models.at(entry.full_model);
+
+    const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
+    const Eigen::Vector3f cluster_ray = cluster.centroid - w.viewpoint;
+    const float yaw = std::atan2(cluster_ray.y(), cluster_ray.x()) - std::atan2(model_ray.y(), model_ray.x());
+    const Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) *
+                                    Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
+                                    Eigen::Translation3f(-entry.centroid);
+    const IcpResult icp = align_icp(database.entry_points(entry_index), *cluster.icp_target, initial.matrix(), config.icp);
+
+    Alignment alignment;
+    alignment.pose = icp.transform;
+    alignment.tilt_deg = tilt_from_upright_deg(icp.transform.topLeftCorner<3, 3>());
+    if (icp.correspondences < 3) return alignment;  // icp_failed
+    alignment.floor_offset =
+        (icp.transform.topLeftCorner<3, 3>() * entry.centroid).z() + icp.transform(2, 3) - entry.centroid.z();
+    if (alignment.tilt_deg > config.max_tilt_deg) alignment.verdict = AlignmentVerdict::tilted;
+    else if (std::abs(alignment.floor_offset) > config.max_floor_offset) alignment.verdict = AlignmentVerdict::off_floor;
+    else alignment.verdict = AlignmentVerdict::aligned;
+    return alignment;
+}
+
+VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose, const VerificationWorld& world,
+                           std::size_t c) {
+    const auto& w = VerificationWorldAccess::of(world);
+    const Points moved = (pose.topLeftCorner<3, 3>() * full_model).colwise() + pose.topRightCorner<3, 1>();
+    Indices above;
+    above.reserve(static_cast<std::size_t>(moved.cols()));
+    for (Eigen::Index i = 0; i < moved.cols(); ++i)
+        if (moved(2, i) >= w.floor_z) above.push_back(static_cast<std::uint32_t>(i));
+    VisibleModel model;
+    model.points = select_points(moved, above);
+    model.visible.resize(static_cast<std::size_t>(model.points.cols()));
+    w.occlusion.visible(model.points, static_cast<std::uint32_t>(c), model.visible);
+    model.visible_count = static_cast<std::uint32_t>(std::count(model.visible.begin(), model.visible.end(), 1));
+    return model;
+}
+
+Scores score_model(const VisibleModel& model, const VerificationWorld& world, std::size_t c) {
+    const auto& w = VerificationWorldAccess::of(world);
+    const auto& cluster = w.verified_cluster(c);
+    return {score_one_way(w.world_grid, model.points, model.visible).fraction(),
+            score_two_way(*cluster.grid, model.points, model.visible).fraction(), model.visible_count};
+}
+
+Candidate verify_candidate(const ModelDatabase& database, const Match& match, const VerificationWorld& world,
+                           std::size_t c, VerificationTimes* times) {
+    Candidate candidate;
+    candidate.entry = match.index;
+    candidate.full_model = database.entries.at(match.index).full_model;
+    candidate.vfh_distance = match.distance;
+
+    Clock::time_point t = Clock::now();
+    const Alignment alignment = align_candidate(database, match.index, world, c);
+    if (times) times->alignment_ms = ms_since(t);
+    candidate.pose = alignment.pose;
+    candidate.tilt_deg = alignment.tilt_deg;
+    candidate.floor_offset = alignment.floor_offset;
+    candidate.alignment = alignment.verdict;
+    if (alignment.verdict != AlignmentVerdict::aligned) return candidate;
+
+    t = Clock::now();
+    const VisibleModel model = occlude_model(database.full_models[candidate.full_model].points, alignment.pose, world, c);
+    if (times) times->occlusion_ms = ms_since(t);
+
+    t = Clock::now();
+    const Scores scores = score_model(model, world, c);
+    if (times) times->scoring_ms = ms_since(t);
+    candidate.score = scores.score;
+    candidate.two_way_score = scores.two_way_score;
+    candidate.unoccluded_points = scores.unoccluded_points;
+    return candidate;
+}
+
+}  // namespace vpod

@@ -1,0 +1,220 @@
+// The detector's stages one at a time (features, retrieval, verification), and how the detector
+// composes them: the feature recipe it takes from the database, and its thread setting.
+
+#include "vpod/engine/detector.hpp"
+#include "vpod/engine/features.hpp"
+#include "vpod/engine/retrieval.hpp"
+#include "vpod/engine/verification.hpp"
+
+#include "../support/box_surface.hpp"
+#include "../support/chair_scenes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+using test::chair_database;
+
+constexpr float kInfinityForTest = std::numeric_limits<float>::infinity();
+
+Indices all_columns(const Points& points) {
+    Indices indices(static_cast<std::size_t>(points.cols()));
+    std::iota(indices.begin(), indices.end(), 0u);
+    return indices;
+}
+
+TEST(DescribeStage, GivesTheDatabasesVfhForItsOwnModel) {
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    ASSERT_EQ(db.entries[0].kind, CutKind::full);
+    const std::optional<VfhHistogram> vfh = describe_points(full.points, all_columns(full.points), full.viewpoint, db.config.features);
+    ASSERT_TRUE(vfh.has_value());
+    const std::span<const float> row = db.vfh.row(0);
+    ASSERT_EQ(row.size(), vfh->size());
+    for (std::size_t b = 0; b < row.size(); ++b) ASSERT_EQ(row[b], (*vfh)[b]) << "bin " << b;
+
+    // Another switch, another histogram; too few normals, none.
+    const Indices all = all_columns(full.points);
+    FeatureRecipe sized = db.config.features;
+    sized.vfh.fill_size_component = true;
+    EXPECT_NE(describe_points(full.points, all, full.viewpoint, sized), vfh);
+    const Indices few(all.begin(), all.begin() + 10);
+    EXPECT_FALSE(describe_points(full.points, few, full.viewpoint, db.config.features).has_value());
+}
+
+TEST(DescribeStage, BadRecipesAreRefused) {
+    FeatureRecipe recipe;
+    recipe.normal_radius_m = 0;
+    EXPECT_THROW(validate_feature_recipe(recipe), std::invalid_argument);
+    recipe.normal_k = 10;  // k wins over the radius
+    EXPECT_NO_THROW(validate_feature_recipe(recipe));
+    recipe = {};
+    recipe.voxel_grid->leaf_size = -1;
+    EXPECT_THROW(validate_feature_recipe(recipe), std::invalid_argument);
+    recipe = {};
+    recipe.min_points = 1;
+    EXPECT_THROW(validate_feature_recipe(recipe), std::invalid_argument);
+}
+
+TEST(RetrieveStage, ProposesTheNearestEntriesOfItsPool) {
+    const ModelDatabase& db = chair_database();
+    const std::size_t partial = 1;  // the first cut of the first view
+    ASSERT_NE(db.entries[partial].kind, CutKind::full);
+    HistogramMatrix queries(kVfhBins);
+    queries.append(db.vfh.row(partial));
+    queries.append(db.vfh.row(0));
+
+    const std::vector<std::vector<Match>> all = retrieve(db, queries, {3, kInfinityForTest, CandidatePool::all_entries});
+    ASSERT_EQ(all.size(), 2u);
+    ASSERT_EQ(all[0].size(), 3u);
+    EXPECT_EQ(all[0][0].index, partial);
+    EXPECT_EQ(all[0][0].distance, 0.0f);
+    EXPECT_LE(all[0][1].distance, all[0][2].distance);
+
+    const std::vector<std::vector<Match>> full = retrieve(db, queries, {5, kInfinityForTest, CandidatePool::full_models});
+    for (const std::vector<Match>& matches : full)
+        for (const Match& match : matches) EXPECT_EQ(db.entries[match.index].kind, CutKind::full);
+    EXPECT_EQ(full[1][0].index, 0u);
+
+    const std::vector<std::vector<Match>> near = retrieve(db, queries, {5, 0.0f, CandidatePool::all_entries});
+    for (const Match& match : near[0]) EXPECT_EQ(match.distance, 0.0f);
+    EXPECT_THROW(retrieve(db, queries, {0, kInfinityForTest, CandidatePool::all_entries}), std::invalid_argument);
+    EXPECT_THROW(retrieve(db, queries, {kMaxTopK + 1, kInfinityForTest, CandidatePool::all_entries}), std::invalid_argument);
+}
+
+/// A world of one cluster: the full model's own points, seen from where it was acquired.
+struct OwnModelWorld {
+    const FullModel& full;
+    std::vector<Indices> clusters;
+    std::vector<Eigen::Vector3f> centroids;
+    VerificationWorld world;
+
+    OwnModelWorld(const FullModel& model, const Points& points, const Indices& cluster)
+        : full(model),
+          clusters{cluster},
+          centroids{(select_points(points, cluster).rowwise().sum() / static_cast<float>(cluster.size()))},
+          world(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint, 0.05f, VerificationConfig{}) {}
+};
+
+TEST(VerifyStages, AModelVerifiesOnItsOwnPoints) {
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    const OwnModelWorld own(full, full.points, all_columns(full.points));
+
+    const Alignment alignment = align_candidate(db, 0, own.world, 0);
+    EXPECT_EQ(alignment.verdict, AlignmentVerdict::aligned);
+    EXPECT_LT(alignment.tilt_deg, 1.0);
+    EXPECT_LT(std::abs(alignment.floor_offset), 0.01f);
+
+    const Candidate candidate = verify_candidate(db, {0, 0.0f}, own.world, 0);
+    EXPECT_EQ(candidate.alignment, AlignmentVerdict::aligned);
+    EXPECT_GT(candidate.score, 0.95);
+    EXPECT_GT(candidate.two_way_score, 0.95);
+    EXPECT_GT(candidate.unoccluded_points, 0u);
+    EXPECT_EQ(judge(candidate, DecisionRule{}), CandidateVerdict::verified);
+
+    // Another cluster index is refused: this world verifies only cluster 0.
+    EXPECT_THROW(align_candidate(db, 0, own.world, 1), std::invalid_argument);
+}
+
+TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    // A crate halfway between the sensor and the model, in the world but in no cluster: at half
+    // the distance it subtends what a 1.6 m object would at the model.
+    const Eigen::Vector3f centre = full.points.rowwise().mean();
+    const Eigen::Vector3f middle = (centre + full.viewpoint) / 2;
+    const Points board = test::box_surface(middle - Eigen::Vector3f::Constant(0.4f), Eigen::Vector3f::Constant(0.8f));
+    Points world(3, full.points.cols() + board.cols());
+    world << full.points, board;
+    const OwnModelWorld own(full, world, all_columns(full.points));
+    const Candidate hidden = verify_candidate(db, {0, 0.0f}, own.world, 0);
+
+    const OwnModelWorld open(full, full.points, all_columns(full.points));
+    const Candidate seen = verify_candidate(db, {0, 0.0f}, open.world, 0);
+    EXPECT_LT(hidden.unoccluded_points * 4, seen.unoccluded_points);
+}
+
+TEST(VerifyStages, BadConfigsAreRefused) {
+    VerificationConfig config;
+    config.score_radius = 0;
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
+    config = {};
+    config.alignment.max_tilt_deg = 200;
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
+    config = {};
+    config.occlusion.cone_half_angle_deg = 0;
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
+    EXPECT_NO_THROW(validate_verification_config(VerificationConfig{}));
+}
+
+/// The chair database's full models at another voxel leaf.
+ModelDatabase coarse_database() {
+    std::vector<ModelView> views;
+    for (std::size_t f = 0; f < 4; ++f) {
+        const FullModel& full = chair_database().full_models[f];
+        views.push_back({"chair", full.name, full.points, full.viewpoint, full.object_pose});
+    }
+    DatabaseConfig config;
+    config.features.voxel_grid = VoxelGridParams{0.02f, 1};
+    return build_model_database(views, config);
+}
+
+TEST(DetectorStages, TheDatabasesFeatureRecipeIsUsedOrTheConfigRefused) {
+    const ModelDatabase coarse = coarse_database();
+    ASSERT_EQ(coarse.config.features.voxel_grid->leaf_size, 0.02f);
+    // A 1 cm segmentation against a 2 cm database would compare unlike VFHs: refused.
+    EXPECT_THROW(Detector(coarse, DetectorConfig{}), std::invalid_argument);
+    // Without a config the detector takes the database's grid, and so does detector_defaults.
+    const Detector detector(coarse);
+    ASSERT_TRUE(detector.config().segmentation.voxel_grid.has_value());
+    EXPECT_EQ(detector.config().segmentation.voxel_grid->leaf_size, 0.02f);
+    EXPECT_NO_THROW(Detector(coarse, detector_defaults(coarse)));
+
+    // The clusters' VFHs are computed on the 2 cm grid: the same as describe_points on a 2 cm
+    // segmentation of the scan.
+    scanner::SceneObject chair = test::reference_chair();
+    chair.position = {2.2f, 0.6f, 0.0f};
+    const test::SceneScan scene = test::scan_scene({chair});
+    const DetectionResult result = detector.detect(scene.scan.cloud.points, scene.sensor_pose);
+    const SegmentedScan segmented = segment_scan(scene.scan.cloud.points, detector.config().segmentation);
+    ASSERT_FALSE(result.detections.empty());
+    const Detection& first = result.detections[0];
+    ASSERT_TRUE(first.vfh.has_value());
+    EXPECT_EQ(first.vfh, describe_points(segmented.points, segmented.clusters[first.cluster - 1].indices,
+                                         scene.sensor_pose.translation(), coarse.config.features));
+}
+
+TEST(DetectorStages, AThreadCountGivesTheSameResult) {
+    scanner::SceneObject chair = test::reference_chair();
+    chair.position = {2.4f, 0.8f, 0.0f};
+    chair.yaw_deg = 150;
+    const test::SceneScan scene = test::scan_scene({chair});
+    DetectorConfig one = detector_defaults(chair_database());
+    one.threads = 1;
+    DetectorConfig two = one;
+    two.threads = 2;
+    const DetectionResult a = Detector(chair_database(), one).detect(scene.scan.cloud.points, scene.sensor_pose);
+    const DetectionResult b = Detector(chair_database(), two).detect(scene.scan.cloud.points, scene.sensor_pose);
+    ASSERT_EQ(a.detections.size(), b.detections.size());
+    for (std::size_t d = 0; d < a.detections.size(); ++d) {
+        EXPECT_EQ(a.detections[d].object_class, b.detections[d].object_class);
+        ASSERT_EQ(a.detections[d].candidates.size(), b.detections[d].candidates.size());
+        for (std::size_t c = 0; c < a.detections[d].candidates.size(); ++c) {
+            EXPECT_EQ(a.detections[d].candidates[c].pose, b.detections[d].candidates[c].pose);
+            EXPECT_EQ(a.detections[d].candidates[c].score, b.detections[d].candidates[c].score);
+        }
+    }
+    DetectorConfig too_many = one;
+    too_many.threads = kMaxDetectorThreads + 1;
+    EXPECT_THROW(Detector(chair_database(), too_many), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vpod

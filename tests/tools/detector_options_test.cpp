@@ -1,0 +1,194 @@
+// One option set for `vpod detect` and `vpod eval`: the same options give the same per-cluster
+// outcomes through either; `--explain` shows every candidate; eval records its configuration
+// and refuses to mix results of another one; a database's feature recipe is what detect uses.
+
+#include "../support/chair_scenes.hpp"
+#include "../support/run_vpod.hpp"
+#include "../support/scratch_dir.hpp"
+
+#include "vpod/detector_options.hpp"
+#include "vpod/engine/database_file.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace vpod {
+namespace {
+
+using nlohmann::json;
+using test::run_vpod;
+using test::slurp;
+
+/// Non-default values for options of every stage.
+const std::string kOptions =
+    "--top-k 5 --min-score 0.5 --min-two-way-score 0.4 --score-radius 0.025 --max-tilt-deg 12 "
+    "--max-floor-offset 0.12 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 --cluster-tolerance 0.09";
+
+class DetectorOptionsCli : public test::ScratchDirTest {
+protected:
+    void SetUp() override {
+        ScratchDirTest::SetUp();
+        std::filesystem::create_directories(dir_ / "scans");
+        db_ = (dir_ / "chairs.vpod").string();
+        save_database(test::chair_database(), db_);
+        std::ofstream(dir_ / "chair_and_board.json")
+            << R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [
+                   {"builtin": "four_leg_chair", "class": "chair", "position": [2.2, 0.6, 0], "yaw_deg": 200},
+                   {"builtin": "board", "params": {"width": 0.44, "height": 0.45}, "position": [2.0, -0.6, 0], "yaw_deg": 180},
+                   {"builtin": "box", "position": [3.0, -1.2, 0]}]})";
+        std::ofstream(dir_ / "far_chair.json")
+            << R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [
+                   {"builtin": "four_leg_chair", "class": "chair", "position": [3.1, -0.4, 0], "yaw_deg": 35}]})";
+        for (const char* scene : {"chair_and_board", "far_chair"}) {
+            const test::RunResult scanned = run("scan " + (dir_ / (std::string(scene) + ".json")).string() + " --out " +
+                                                (dir_ / "scans" / (std::string(scene) + ".pcd")).string());
+            ASSERT_EQ(scanned.status, 0) << scanned.err;
+        }
+    }
+    test::RunResult run(const std::string& arguments) const { return run_vpod(arguments, dir_); }
+    std::string eval(const std::string& out, const std::string& more) const {
+        return "eval --scenes " + (dir_ / "scans").string() + " --db " + db_ + " --out " + (dir_ / out).string() + " " + more;
+    }
+    std::vector<json> lines(const std::string& out) const {
+        std::istringstream text(slurp(dir_ / out / "results.jsonl"));
+        std::vector<json> found;
+        for (std::string line; std::getline(text, line);) found.push_back(json::parse(line));
+        return found;
+    }
+
+    std::string db_;
+};
+
+TEST_F(DetectorOptionsCli, EvalAndDetectGiveTheSameOutcomesForTheSameOptions) {
+    const test::RunResult evaluated = run(eval("eval", kOptions + " --explain --threads 2"));
+    ASSERT_EQ(evaluated.status, 0) << evaluated.err;
+    const std::vector<json> results = lines("eval");
+    ASSERT_EQ(results.size(), 2u);
+    std::size_t clusters = 0, candidates = 0;
+    for (const json& line : results) {
+        const std::string item = line.at("item");
+        const test::RunResult detected = run("detect " + (dir_ / "scans" / item).string() + " --db " + db_ + " --out " +
+                                             (dir_ / "d.json").string() + " " + kOptions + " --explain --threads 1");
+        ASSERT_EQ(detected.status, 0) << detected.err;
+        const json detections = json::parse(slurp(dir_ / "d.json")).at("detections");
+        // eval reports the prefilter's drops too: compare the clusters detect reports.
+        std::map<int, json> explained;
+        for (const json& cluster : line.at("explain")) explained[cluster.at("cluster").get<int>()] = cluster;
+        for (const json& detection : detections) {
+            const int id = detection.at("cluster");
+            ASSERT_TRUE(explained.count(id)) << item << " cluster " << id;
+            const json& other = explained[id];
+            EXPECT_EQ(detection.at("class"), other.at("class")) << item << " cluster " << id;
+            ASSERT_EQ(detection.at("explain").size(), other.at("explain").size()) << item << " cluster " << id;
+            for (std::size_t c = 0; c < detection.at("explain").size(); ++c) {
+                const json& a = detection["explain"][c];
+                const json& b = other["explain"][c];
+                for (const char* key : {"entry", "verdict", "score", "two_way_score", "unoccluded_points", "tilt_deg"})
+                    EXPECT_EQ(a.at(key), b.at(key)) << item << " cluster " << id << " candidate " << c << " " << key;
+            }
+            ++clusters;
+            candidates += detection.at("explain").size();
+        }
+    }
+    EXPECT_GE(clusters, 3u);
+    EXPECT_GT(candidates, 5u);
+    // The configuration is recorded, with the non-default values.
+    const json summary = json::parse(slurp(dir_ / "eval" / "summary.json"));
+    EXPECT_EQ(summary.at("configuration").at("retrieval").at("top_k"), 5);
+    EXPECT_FLOAT_EQ(summary.at("configuration").at("score_radius_m").get<float>(), 0.025f);
+    EXPECT_EQ(summary.at("configuration").at("decision").at("min_evidence"), 80);
+    EXPECT_NE(slurp(dir_ / "eval" / "report.md").find(summary.at("fingerprint").get<std::string>()), std::string::npos);
+}
+
+TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
+    const std::string scan = (dir_ / "scans" / "chair_and_board.pcd").string();
+    const test::RunResult detected =
+        run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "d.json").string() + " --top-k 6 --explain");
+    ASSERT_EQ(detected.status, 0) << detected.err;
+    const json out = json::parse(slurp(dir_ / "d.json"));
+    EXPECT_EQ(out.at("configuration").at("retrieval").at("top_k"), 6);
+    bool verified = false, rejected = false;
+    for (const json& detection : out.at("detections")) {
+        ASSERT_EQ(detection.at("explain").size(), detection.at("candidates").get<std::size_t>());
+        for (const json& candidate : detection.at("explain")) {
+            for (const char* key : {"model", "model_id", "class", "entry", "cut", "cut_m", "vfh_distance", "pose", "tilt_deg",
+                                    "floor_offset_m", "alignment", "score", "two_way_score", "unoccluded_points", "verdict"})
+                EXPECT_TRUE(candidate.contains(key)) << key;
+            verified = verified || candidate.at("verdict") == "verified";
+            rejected = rejected || candidate.at("verdict") != "verified";
+        }
+    }
+    EXPECT_TRUE(verified);
+    EXPECT_TRUE(rejected);
+    // Without --explain, no list.
+    ASSERT_EQ(run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "plain.json").string()).status, 0);
+    for (const json& detection : json::parse(slurp(dir_ / "plain.json")).at("detections"))
+        EXPECT_FALSE(detection.contains("explain"));
+}
+
+TEST_F(DetectorOptionsCli, ResumeAndMergeRefuseResultsOfAnotherConfiguration) {
+    ASSERT_EQ(run(eval("a", "--shard 0/2")).status, 0);
+    ASSERT_EQ(run(eval("b", "--shard 1/2 --min-score 0.5")).status, 0);
+    // Merge: the shards were run with different options.
+    test::RunResult merged = run("eval merge " + (dir_ / "a").string() + " " + (dir_ / "b").string() + " --out " +
+                                 (dir_ / "m").string());
+    EXPECT_EQ(merged.status, 2);
+    EXPECT_NE(merged.err.find("different runs"), std::string::npos) << merged.err;
+    // Resume with other options.
+    test::RunResult resumed = run(eval("a", "--resume --min-score 0.7"));
+    EXPECT_EQ(resumed.status, 2);
+    EXPECT_NE(resumed.err.find("configuration"), std::string::npos) << resumed.err;
+    // The same options resume, and matching shards merge.
+    ASSERT_EQ(run(eval("a", "--resume")).status, 0);
+    EXPECT_EQ(lines("a").size(), 2u);
+    ASSERT_EQ(run(eval("c", "--shard 1/2")).status, 0);
+    merged = run("eval merge " + (dir_ / "a").string() + " " + (dir_ / "c").string() + " --out " + (dir_ / "m").string());
+    EXPECT_EQ(merged.status, 2);  // a holds every scan after its resume: c's scan is in both
+    ASSERT_EQ(run(eval("d", "--shard 0/2")).status, 0);
+    merged = run("eval merge " + (dir_ / "d").string() + " " + (dir_ / "c").string() + " --out " + (dir_ / "m").string());
+    EXPECT_EQ(merged.status, 0) << merged.err;
+}
+
+TEST_F(DetectorOptionsCli, DetectUsesTheDatabasesVoxelGrid) {
+    ModelDatabase coarse;
+    {
+        std::vector<ModelView> views;
+        for (std::size_t f = 0; f < 4; ++f) {
+            const FullModel& full = test::chair_database().full_models[f];
+            views.push_back({"chair", full.name, full.points, full.viewpoint, full.object_pose});
+        }
+        DatabaseConfig config;
+        config.features.voxel_grid = VoxelGridParams{0.02f, 1};
+        coarse = build_model_database(views, config);
+    }
+    const std::string db = (dir_ / "coarse.vpod").string();
+    save_database(coarse, db);
+    const test::RunResult detected = run("detect " + (dir_ / "scans" / "far_chair.pcd").string() + " --db " + db +
+                                         " --out " + (dir_ / "d.json").string());
+    ASSERT_EQ(detected.status, 0) << detected.err;
+    const json grid = json::parse(slurp(dir_ / "d.json")).at("configuration").at("segmentation").at("voxel_grid");
+    EXPECT_FLOAT_EQ(grid.at("leaf_m").get<float>(), 0.02f);
+}
+
+TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
+    const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
+    for (const std::string bad : {"--top-k 0", "--top-k 100000", "--min-score 1.5", "--score-radius 0",
+                                  "--score-radius nan", "--ground-z nan", "--max-tilt-deg 200", "--occlusion-cone-deg 0",
+                                  "--threads -1", "--icp-points 2", "--max-vfh-distance -1"}) {
+        const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
+        EXPECT_EQ(result.status, 1) << bad;
+        const std::string option = bad.substr(0, bad.find(' '));
+        EXPECT_NE((result.err + result.out).find(option), std::string::npos) << bad << ": " << result.err;
+        EXPECT_FALSE(std::filesystem::exists(dir_ / "x.json")) << bad;
+    }
+}
+
+}  // namespace
+}  // namespace vpod

@@ -1,0 +1,198 @@
+#include "detector_options.hpp"
+
+#include "vpod/engine/database_file.hpp"
+
+#include <tbb/task_arena.h>
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace vpod::cli {
+namespace {
+
+using nlohmann::json;
+
+json optional_grid_json(const std::optional<VoxelGridParams>& grid) {
+    if (!grid) return nullptr;
+    return {{"leaf_m", grid->leaf_size}, {"min_points_per_voxel", grid->min_points_per_voxel}};
+}
+
+}  // namespace
+
+const CLI::Validator& finite_number() {
+    static const CLI::Validator validator(
+        [](std::string& text) {
+            double value = 0;
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value)) return std::string("not a finite number: ") + text;
+            return std::string();
+        },
+        "FINITE");
+    return validator;
+}
+
+void add_detector_options(CLI::App& command, DetectorOptions& options) {
+    DetectorConfig& c = options.config;
+    const auto number = [&](const char* name, auto& value, const char* help, const char* group) {
+        return command.add_option(name, value, help)->capture_default_str()->group(group);
+    };
+    const char* segment = "Detector: segmentation";
+    number("--ground-z", c.segmentation.ground_z, "Points below this z are floor (world frame, floor at z = 0)", segment)
+        ->check(finite_number());
+    number("--cluster-tolerance", c.segmentation.clustering.tolerance, "Largest gap inside a cluster (m)", segment)
+        ->check(finite_number() & CLI::PositiveNumber);
+    number("--min-cluster-points", c.segmentation.clustering.min_points, "Smallest cluster kept", segment)
+        ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 32));
+    command.add_option("--max-cluster-points", c.segmentation.clustering.max_points, "Largest cluster kept (default: any)")
+        ->group(segment)
+        ->check(CLI::PositiveNumber);
+    number("--outlier-radius", options.outlier_radius, "Stray filter: neighbours counted within this radius (m)", segment)
+        ->check(finite_number() & CLI::PositiveNumber);
+    number("--outlier-neighbours", options.outlier_neighbours,
+           "Stray filter: a point needs this many others within the radius (0: no filter)", segment)
+        ->check(CLI::Range(0, 1000));
+    number("--prefilter-min-extent", c.segmentation.prefilter.min_extent,
+           "Clusters whose largest side is smaller are dropped (m)", segment)
+        ->check(finite_number() & CLI::NonNegativeNumber);
+    number("--prefilter-max-extent", c.segmentation.prefilter.max_extent,
+           "Clusters with a side larger than this are dropped (m)", segment)
+        ->check(finite_number() & CLI::PositiveNumber);
+    number("--prefilter-max-bottom", c.segmentation.prefilter.max_bottom_above_floor,
+           "Clusters starting higher above the floor are dropped (m)", segment)
+        ->check(finite_number() & CLI::NonNegativeNumber);
+
+    const char* retrieve = "Detector: retrieval";
+    number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest VFHs", retrieve)
+        ->check(CLI::Range(std::size_t{1}, kMaxTopK));
+    number("--max-vfh-distance", c.retrieval.max_vfh_distance, "Candidates farther (chi-squared) are dropped", retrieve)
+        ->check(CLI::NonNegativeNumber);
+
+    const char* align = "Detector: alignment";
+    IcpParams& icp = c.verification.alignment.icp;
+    number("--icp-max-distance", icp.max_correspondence_distance, "ICP correspondence distance (m)", align)
+        ->check(finite_number() & CLI::PositiveNumber);
+    number("--icp-iterations", icp.max_iterations, "ICP iterations at most", align)->check(CLI::Range(0, 10000));
+    number("--icp-points", icp.max_source_points, "Model points ICP aligns", align)->check(CLI::Range(3, 1000000));
+    number("--icp-coarse-points", icp.coarse_source_points, "Of those, the points of ICP's coarse phase", align)
+        ->check(CLI::Range(3, 1000000));
+    number("--max-tilt-deg", c.verification.alignment.max_tilt_deg, "Candidates tilted further from upright are rejected",
+           align)
+        ->check(CLI::Range(0.0, 180.0));
+    number("--max-floor-offset", c.verification.alignment.max_floor_offset,
+           "Candidates moved further up or down are rejected (m)", align)
+        ->check(finite_number() & CLI::NonNegativeNumber);
+
+    const char* verify = "Detector: occlusion and scoring";
+    number("--occlusion-cone-deg", c.verification.occlusion.cone_half_angle_deg, "Line-of-sight cone half-angle", verify)
+        ->check(CLI::Range(1e-3, 10.0));
+    number("--occlusion-gap", c.verification.occlusion.min_gap, "An occluder must be this much nearer (m)", verify)
+        ->check(finite_number() & CLI::NonNegativeNumber);
+    number("--score-radius", c.verification.score_radius, "A model point matches a scan point this near (m)", verify)
+        ->check(finite_number() & CLI::PositiveNumber);
+
+    const char* decide = "Detector: decision";
+    number("--min-score", c.decision.min_score, "One-way score to verify", decide)->check(CLI::Range(0.0, 1.0));
+    number("--min-two-way-score", c.decision.min_two_way_score, "Two-way score to verify", decide)
+        ->check(CLI::Range(0.0, 1.0));
+    command.add_flag("--one-way", options.one_way, "Verify on the one-way score alone (the paper's)")->group(decide);
+    number("--min-evidence", c.decision.min_evidence, "Unoccluded model points needed to verify", decide)
+        ->check(CLI::Range(0u, 1u << 30));
+    add_threads_option(command, c.threads);
+}
+
+DetectorConfig detector_config(const DetectorOptions& options, const ModelDatabase& database) {
+    DetectorConfig config = options.config;
+    config.segmentation.voxel_grid = database.config.features.voxel_grid;
+    config.segmentation.radius_outliers =
+        options.outlier_neighbours == 0 ? std::nullopt
+                                        : std::optional<RadiusOutlierParams>({options.outlier_radius, options.outlier_neighbours});
+    config.decision.use_two_way_score = !options.one_way;
+    try {
+        validate_detector_config(config);
+    } catch (const std::invalid_argument& error) {
+        throw CLI::ValidationError("detector options", error.what());
+    }
+    return config;
+}
+
+json feature_recipe_json(const FeatureRecipe& recipe) {
+    return {{"voxel_grid", optional_grid_json(recipe.voxel_grid)},
+            {"normal_radius_m", recipe.normal_radius_m},
+            {"normal_k", recipe.normal_k},
+            {"vfh",
+             {{"normalize_bins", recipe.vfh.normalize_bins},
+              {"normalize_distances", recipe.vfh.normalize_distances},
+              {"fill_size_component", recipe.vfh.fill_size_component}}},
+            {"min_points", recipe.min_points}};
+}
+
+json detector_config_json(const DetectorConfig& c) {
+    const SegmentationConfig& s = c.segmentation;
+    const auto statistical = s.statistical_outliers
+                                 ? json{{"mean_k", s.statistical_outliers->mean_k},
+                                        {"std_multiplier", s.statistical_outliers->std_multiplier}}
+                                 : json(nullptr);
+    const auto radius = s.radius_outliers
+                            ? json{{"radius_m", s.radius_outliers->radius}, {"min_neighbours", s.radius_outliers->min_neighbors}}
+                            : json(nullptr);
+    const IcpParams& icp = c.verification.alignment.icp;
+    return {{"segmentation",
+             {{"statistical_outliers", statistical},
+              {"radius_outliers", radius},
+              {"voxel_grid", optional_grid_json(s.voxel_grid)},
+              {"ground_z", s.ground_z},
+              {"ground_plane", s.ground_plane.has_value()},
+              {"cluster_tolerance_m", s.clustering.tolerance},
+              {"min_cluster_points", s.clustering.min_points},
+              {"max_cluster_points", s.clustering.max_points},
+              {"prefilter",
+               {{"min_extent_m", s.prefilter.min_extent},
+                {"max_extent_m", s.prefilter.max_extent},
+                {"floor_z", s.prefilter.floor_z},
+                {"max_bottom_above_floor_m", s.prefilter.max_bottom_above_floor}}}}},
+            {"retrieval",
+             {{"top_k", c.retrieval.top_k},
+              {"max_vfh_distance",
+               std::isfinite(c.retrieval.max_vfh_distance) ? json(c.retrieval.max_vfh_distance) : json(nullptr)},
+              {"pool", c.retrieval.pool == CandidatePool::all_entries ? "all_entries" : "full_models"}}},
+            {"alignment",
+             {{"icp_max_distance_m", icp.max_correspondence_distance},
+              {"icp_iterations", icp.max_iterations},
+              {"icp_translation_epsilon_m", icp.translation_epsilon},
+              {"icp_rotation_epsilon_deg", icp.rotation_epsilon_deg},
+              {"icp_points", icp.max_source_points},
+              {"icp_coarse_points", icp.coarse_source_points},
+              {"max_tilt_deg", c.verification.alignment.max_tilt_deg},
+              {"max_floor_offset_m", c.verification.alignment.max_floor_offset}}},
+            {"occlusion",
+             {{"cone_half_angle_deg", c.verification.occlusion.cone_half_angle_deg},
+              {"min_gap_m", c.verification.occlusion.min_gap}}},
+            {"score_radius_m", c.verification.score_radius},
+            {"decision",
+             {{"min_evidence", c.decision.min_evidence},
+              {"min_score", c.decision.min_score},
+              {"use_two_way_score", c.decision.use_two_way_score},
+              {"min_two_way_score", c.decision.min_two_way_score}}},
+            {"report_prefiltered", c.report_prefiltered}};
+}
+
+std::string evaluation_fingerprint(const DetectorConfig& config, std::uint64_t database_id) {
+    const std::string text = detector_config_json(config).dump() + "/" + std::to_string(database_id);
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a_64(std::as_bytes(std::span(text.data(), text.size()))));
+    return hex;
+}
+
+void add_threads_option(CLI::App& command, std::size_t& threads) {
+    command.add_option("--threads", threads, "Worker threads (0: all cores)")
+        ->capture_default_str()
+        ->check(CLI::Range(std::size_t{0}, kMaxDetectorThreads));
+}
+
+void run_with_threads(std::size_t threads, const std::function<void()>& work) {
+    if (threads == 0) return work();
+    tbb::task_arena(static_cast<int>(threads)).execute(work);
+}
+
+}  // namespace vpod::cli
