@@ -1,8 +1,10 @@
 // Runs the vpod program as a user would and checks its output and exit status.
 
+#include "../support/chair_scenes.hpp"
 #include "../support/run_vpod.hpp"
 #include "../support/scratch_dir.hpp"
 
+#include "vpod/engine/database_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 
 #include <gtest/gtest.h>
@@ -279,6 +281,45 @@ TEST_F(VpodCli, AcquireListsTheBuiltinsAndRefusesBadObjects) {
     EXPECT_EQ(run("acquire --mesh " + data("meshes/aws_ChairA_01.obj") + " --out " + (dir_ / "mesh").string()).status, 1);
     EXPECT_EQ(run("acquire --builtin box --mesh x.obj --out " + (dir_ / "both").string()).status, 1);
     for (const char* out : {"sofa", "box", "mesh", "both"}) EXPECT_FALSE(std::filesystem::exists(dir_ / out)) << out;
+}
+
+/// A labelled scan of bare floor (a 0.5 m square, 2 cm grid): detect finds no cluster in it, fast.
+std::filesystem::path write_floor_scan(const std::filesystem::path& dir) {
+    std::ofstream out(dir / "floor.pcd");
+    out << "FIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 625\nHEIGHT 1\n"
+           "VIEWPOINT 0 0 1.5 1 0 0 0\nPOINTS 625\nDATA ascii\n";
+    for (int i = 0; i < 25; ++i)
+        for (int j = 0; j < 25; ++j) out << 1 + 0.02 * i << " " << 0.02 * j << " 0 0\n";
+    return dir / "floor.pcd";
+}
+
+/// The engine tests' chairs-only database as a file.
+std::string write_chair_db(const std::filesystem::path& dir) {
+    vpod::save_database(vpod::test::chair_database(), dir / "chairs.vpod");
+    return (dir / "chairs.vpod").string();
+}
+
+TEST_F(VpodCli, OutputsStreamToDevicesPipesAndStandardOutputAndFollowLinks) {
+    const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
+    const std::string detect = "detect " + scan + " --db " + db;
+    for (const char* stream : {"-", "/dev/stdout"}) {
+        const RunResult result = run(detect + " --out " + stream);
+        ASSERT_EQ(result.status, 0) << stream << ": " << result.err;
+        EXPECT_EQ(result.out.rfind("{\n", 0), 0u) << result.out;
+        EXPECT_NE(result.out.find("\"detections\""), std::string::npos) << result.out;
+    }
+    EXPECT_TRUE(std::filesystem::is_symlink("/dev/stdout"));
+    const RunResult discarded = run(detect + " --out /dev/null --cloud-out /dev/null");
+    EXPECT_EQ(discarded.status, 0) << discarded.err;
+    EXPECT_TRUE(std::filesystem::is_character_file("/dev/null"));
+
+    // A link is followed: its target is replaced, in the target's folder, and the link stays.
+    std::filesystem::create_directories(dir_ / "real");
+    std::ofstream(dir_ / "real" / "detections.json") << "old";
+    std::filesystem::create_symlink(dir_ / "real" / "detections.json", dir_ / "link.json");
+    ASSERT_EQ(run(detect + " --out " + (dir_ / "link.json").string()).status, 0);
+    EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "link.json"));
+    EXPECT_TRUE(nlohmann::json::parse(slurp(dir_ / "real" / "detections.json")).contains("detections"));
 }
 
 }  // namespace
