@@ -299,6 +299,30 @@ std::string write_chair_db(const std::filesystem::path& dir) {
     return (dir / "chairs.vpod").string();
 }
 
+TEST_F(VpodCli, DetectThatFailsLeavesEveryOutputAsItWas) {
+    const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
+    const std::string out = (dir_ / "detections.json").string(), cloud = (dir_ / "cloud.ply").string();
+    std::ofstream(out) << "old detections";
+    std::ofstream(cloud) << "old cloud";
+    std::ofstream(dir_ / "bad.gt.json") << "{\"objects\": [";
+    std::ofstream(dir_ / "floor.gt.json") << "{\"objects\": []}";
+    const std::string detect = "detect " + scan + " --db " + db + " --out " + out;
+    for (const std::string& more : {" --cloud-out " + (dir_ / "none" / "c.ply").string(), std::string(" --cloud-out /dev/full"),
+                                    " --cloud-out " + cloud + " --truth " + (dir_ / "missing.gt.json").string(),
+                                    " --cloud-out " + cloud + " --truth " + (dir_ / "bad.gt.json").string()}) {
+        const RunResult result = run(detect + more);
+        EXPECT_EQ(result.status, 2) << more << "\n" << result.err;
+        EXPECT_EQ(slurp(out), "old detections") << more;
+        EXPECT_EQ(slurp(cloud), "old cloud") << more;
+    }
+    EXPECT_TRUE(std::filesystem::is_character_file("/dev/full"));
+    const RunResult result = run(detect + " --cloud-out " + cloud + " --truth " + (dir_ / "floor.gt.json").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_TRUE(nlohmann::json::parse(slurp(out)).contains("detections"));
+    EXPECT_EQ(vpod::read_cloud(cloud).size(), 625u);
+    EXPECT_NE(result.out.find("furniture found: 0 of 0"), std::string::npos) << result.out;
+}
+
 TEST_F(VpodCli, OutputsStreamToDevicesPipesAndStandardOutputAndFollowLinks) {
     const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
     const std::string detect = "detect " + scan + " --db " + db;

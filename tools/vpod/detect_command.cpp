@@ -262,18 +262,21 @@ void run_detect(DetectOptions& options) {
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("detect", error.what());
     }
+    // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
     const std::string json_text = detections_json(options, *detector, result, pose).dump(1) + "\n";
-    write_file_atomically(options.out, json_text);
+    std::vector<FileContents> outputs{{options.out, json_text}};
+    std::string cloud_bytes;
     if (!options.cloud_out.empty()) {
         const Points world_points = options.frame == CloudFrame::camera
                                         ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
                                                  pose.translation())
                                         : scan.points;
         const std::optional<CloudFormat> format = format_for_extension(options.cloud_out);
-        write_cloud(options.cloud_out, labeled_cloud(*detector, scan, world_points, result),
-                    format.value_or(CloudFormat::PlyBinary));
+        cloud_bytes = encode_cloud(labeled_cloud(*detector, scan, world_points, result), format.value_or(CloudFormat::PlyBinary));
+        outputs.push_back({options.cloud_out, cloud_bytes});
     }
     if (!options.truth.empty()) print_truth_table(options, *detector, scan, result);
+    write_files_atomically(outputs);
     std::size_t classified = 0;
     for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
     const DetectionTimings& t = result.timing;

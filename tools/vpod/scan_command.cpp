@@ -10,6 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace vpod::cli {
 namespace {
@@ -35,8 +36,8 @@ scanner::Scan write_scan(const scanner::LoadedScene& loaded, const std::filesyst
     // Both files are encoded before either is written, so an error leaves neither behind.
     const std::string truth = scanner::ground_truth_json(loaded, result, visibility).dump(2) + "\n";
     const std::string cloud = encode_cloud(result.cloud, *format);
-    write_file_atomically(cloud_path, cloud);
-    write_file_atomically(ground_truth_path(cloud_path), truth);
+    const std::filesystem::path truth_path = ground_truth_path(cloud_path);
+    write_files_atomically(std::vector<FileContents>{{cloud_path, cloud}, {truth_path, truth}});
     return result;
 }
 

@@ -14,6 +14,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace vpod::cli {
 namespace {
@@ -67,12 +68,16 @@ void run_segment(SegmentOptions& options) {
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("segment", error.what());
     }
+    // Both outputs are made before either is written, so a failure leaves both as they were.
     const std::string json = clusters_json(segmented).dump(2) + "\n";
-    write_file_atomically(options.out_json, json);
+    std::vector<FileContents> outputs{{options.out_json, json}};
+    std::string cloud;
     if (!options.out_cloud.empty()) {
         const std::optional<CloudFormat> format = format_for_extension(options.out_cloud);
-        write_cloud(options.out_cloud, labeled_cloud(segmented, scan.viewpoint), format.value_or(CloudFormat::PcdBinary));
+        cloud = encode_cloud(labeled_cloud(segmented, scan.viewpoint), format.value_or(CloudFormat::PcdBinary));
+        outputs.push_back({options.out_cloud, cloud});
     }
+    write_files_atomically(outputs);
     std::size_t kept = 0;
     for (const SegmentedCluster& cluster : segmented.clusters) kept += cluster.verdict == PrefilterVerdict::Kept;
     std::cout << segmented.clusters.size() << " clusters (" << kept << " kept by the prefilter) from "
