@@ -12,6 +12,7 @@ add_executable(vpod
   vpod/db_command.cpp
   vpod/detect_command.cpp
   vpod/eval_command.cpp
+  vpod/output_paths.cpp
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine vpod::scanner CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -299,6 +299,45 @@ std::string write_chair_db(const std::filesystem::path& dir) {
     return (dir / "chairs.vpod").string();
 }
 
+TEST_F(VpodCli, NoOutputMayBeAnInputOrAnotherOutput) {
+    const std::filesystem::path scan = write_floor_scan(dir_);
+    const std::string db = write_chair_db(dir_);
+    std::filesystem::create_hard_link(scan, dir_ / "hard.pcd");
+    std::filesystem::create_symlink(scan, dir_ / "soft.pcd");
+    std::filesystem::create_directories(dir_ / "sub");
+    std::filesystem::copy_file(write_scan_scene(dir_), dir_ / "s.gt.json");
+    std::filesystem::create_directories(dir_ / "models");
+    std::ofstream(dir_ / "models" / "manifest.json") << R"({"class": "chair", "scans": []})";
+    const std::string d = dir_.string() + "/", floor = scan.string();
+    const std::map<std::string, std::vector<std::string>> cases = {
+        {"detect " + floor + " --db " + db + " --out " + d + "./floor.pcd", {"--out", "SCAN"}},
+        {"detect " + floor + " --db " + db + " --out " + db, {"--out", "--db"}},
+        {"detect " + floor + " --db " + db + " --out " + d + "d.json --cloud-out " + d + "hard.pcd", {"--cloud-out", "SCAN"}},
+        {"detect " + floor + " --db " + db + " --out " + d + "x.ply --cloud-out " + d + "sub/../x.ply", {"--out", "--cloud-out"}},
+        {"segment " + floor + " --out-json " + d + "soft.pcd", {"--out-json", "IN"}},
+        {"vfh " + floor + " --out " + floor, {"--out", "IN"}},
+        {"convert " + floor + " " + d + "hard.pcd", {"OUT", "IN"}},
+        {"scan " + d + "s.gt.json --out " + d + "s.pcd", {"ground truth", "SCENE"}},
+        {"db build --models " + d + "models --out " + d + "models/manifest.json", {"--out", "--models"}},
+    };
+    const std::string scan_bytes = slurp(scan), db_bytes = slurp(db), scene_bytes = slurp(dir_ / "s.gt.json");
+    for (const auto& [arguments, names] : cases) {
+        const RunResult result = run(arguments);
+        EXPECT_EQ(result.status, 1) << arguments << "\n" << result.err;
+        for (const std::string& name : names) EXPECT_NE(result.err.find(name + " ("), std::string::npos) << result.err;
+    }
+    EXPECT_EQ(slurp(scan), scan_bytes);
+    EXPECT_EQ(slurp(db), db_bytes);
+    EXPECT_EQ(slurp(dir_ / "s.gt.json"), scene_bytes);
+    EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "soft.pcd"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "x.ply"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "d.json"));
+
+    // Streams are not files: both outputs may go to one.
+    const RunResult discarded = run("segment " + floor + " --out-json /dev/null --out-cloud /dev/null");
+    EXPECT_EQ(discarded.status, 0) << discarded.err;
+}
+
 TEST_F(VpodCli, DetectThatFailsLeavesEveryOutputAsItWas) {
     const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
     const std::string out = (dir_ / "detections.json").string(), cloud = (dir_ / "cloud.ply").string();

@@ -1,6 +1,7 @@
 // vpod convert IN OUT [--format F]: rewrites a cloud in another format, atomically.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/io/cloud_io.hpp"
 
@@ -35,6 +36,7 @@ void add_convert_command(CLI::App& app) {
         ->check(CLI::IsMember({"pcd-ascii", "pcd-binary", "pcd-compressed", "ply", "ply-ascii", "xyz"}));
     command->callback([options] {
         const CloudFormat format = output_format(*options);
+        check_output_paths({{"IN", options->input}}, {{"OUT", options->output}});
         const PointCloud cloud = read_cloud(options->input);
         write_cloud(options->output, cloud, format);
         std::cout << "wrote " << options->output << " (" << format_name(format) << ", " << cloud.size()

@@ -4,6 +4,7 @@
 // (data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/model_database.hpp"
@@ -164,6 +165,11 @@ void run_build(DbBuildOptions options) {
         throw CLI::ValidationError("db build", "give exactly one of --models DIR and --default");
     options.config.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
                                                    : std::nullopt;
+    const std::filesystem::path models = options.models, reference = options.reference;
+    check_output_paths(options.use_default ? std::vector<NamedPath>{{"--reference", reference / "chair.json"},
+                                                                    {"--reference", reference / "table.json"}}
+                                           : std::vector<NamedPath>{{"--models", models / "manifest.json"}},
+                       {{"--out", options.out}});
     const auto start = std::chrono::steady_clock::now();
     const std::vector<ModelView> views =
         options.use_default ? default_views(options.reference, options.seed) : views_from_folder(options.models);

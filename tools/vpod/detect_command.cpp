@@ -4,6 +4,7 @@
 // ground truth (`vpod scan` writes both).
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/detector.hpp"
@@ -250,6 +251,8 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
 }
 
 void run_detect(DetectOptions& options) {
+    check_output_paths({{"SCAN", options.scan}, {"--db", options.db}, {"--truth", options.truth}},
+                       {{"--out", options.out}, {"--cloud-out", options.cloud_out}});
     const PointCloud scan = read_cloud(options.scan);
     const Eigen::Isometry3f pose = sensor_pose(options, scan);
     options.config.use_two_way_score = !options.one_way;

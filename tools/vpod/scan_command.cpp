@@ -2,6 +2,7 @@
 // ground truth (sensor, objects, points per object) in scan.gt.json beside it.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -48,6 +49,8 @@ void add_scan_command(CLI::App& app) {
     command->add_option("--out", options->out, "Cloud to write (.pcd, .ply, .xyz); the ground truth goes to <name>.gt.json")
         ->required();
     command->callback([options] {
+        check_output_paths({{"SCENE", options->scene}},
+                           {{"--out", options->out}, {"ground truth", ground_truth_path(options->out)}});
         const scanner::LoadedScene loaded = scanner::load_scene(options->scene);
         const scanner::Scan result = write_scan(loaded, options->out);
         std::cout << result.cloud.size() << " points from " << result.rays_cast << " rays; wrote " << options->out

@@ -2,6 +2,7 @@
 // clustering stage on a scan, with the prefilter's verdict on every cluster.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/engine/segmentation.hpp"
 #include "vpod/io/atomic_file.hpp"
@@ -57,6 +58,7 @@ PointCloud labeled_cloud(const SegmentedScan& scan, const Viewpoint& viewpoint) 
 }
 
 void run_segment(SegmentOptions& options) {
+    check_output_paths({{"IN", options.input}}, {{"--out-json", options.out_json}, {"--out-cloud", options.out_cloud}});
     const PointCloud scan = read_cloud(options.input);
     SegmentationConfig& config = options.config;
     config.voxel_grid = options.leaf > 0 ? std::optional(VoxelGridParams{options.leaf, 1}) : std::nullopt;

@@ -1,6 +1,7 @@
 // vpod vfh IN --out vfh.csv: the 308-bin Viewpoint Feature Histogram of one cluster's cloud.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -39,6 +40,7 @@ std::string histogram_csv(const VfhHistogram& histogram) {
 }
 
 void run_vfh(const VfhOptions& options) {
+    check_output_paths({{"IN", options.input}}, {{"--out", options.output}});
     const PointCloud cloud = read_cloud(options.input);
     // The sensor position: --viewpoint, else the file's VIEWPOINT origin.
     const Eigen::Vector3f viewpoint = options.viewpoint.empty()
