@@ -18,7 +18,7 @@ db=$(bash "$root/tools/default-db.sh" "$vpod" "$out")
 
 status=0
 /usr/bin/time -f "eval: %e s wall, %M KB peak memory" \
-  "$vpod" eval --scenes "$root/data/office30" --db "$db" --out "$out" --threads "$threads" || status=$?
+  "$vpod" eval --scenes "$root/data/office30" --db "$db" --out "$out" --threads "$threads" --overwrite || status=$?
 cat "$out/summary.json"
 echo "report: $out/report.md, figure: $out/roc.svg"
 exit "$status"

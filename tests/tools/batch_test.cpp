@@ -9,11 +9,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -230,6 +233,65 @@ TEST_F(Batch, WithoutResumeTheResultsFileStartsOver) {
     const std::vector<std::string> lines = sorted_lines("r.jsonl");
     ASSERT_EQ(lines.size(), 2u);
     EXPECT_FALSE(json::parse(lines[0]).contains("stale"));
+}
+
+TEST_F(Batch, AFolderLockedByOneRunIsRefusedToAnotherNamingItsPid) {
+    std::optional<vpod::cli::FolderLock> first(std::in_place, dir_ / "out");
+    try {
+        vpod::cli::FolderLock second(dir_ / "out");
+        FAIL() << "no error";
+    } catch (const vpod::IoError& e) {
+        EXPECT_EQ(e.file(), dir_ / "out");
+        EXPECT_NE(e.problem().find("in use by another vpod run (pid " + std::to_string(::getpid()) + ")"), std::string::npos)
+            << e.what();
+    }
+    // A RunFolder takes the same lock, whatever it would do with earlier results.
+    EXPECT_THROW(vpod::cli::RunFolder(dir_ / "out", {"r.jsonl"}, vpod::cli::RunFolder::Existing::resume), vpod::IoError);
+    first.reset();
+    EXPECT_NO_THROW(vpod::cli::FolderLock(dir_ / "out"));
+}
+
+TEST_F(Batch, ARunFolderRefusesEarlierResultsUnlessToldWhatToDoWithThem) {
+    using vpod::cli::RunFolder;
+    fs::create_directories(dir_ / "out");
+    write("out/other.txt", "not ours");
+    {
+        const RunFolder fresh(dir_ / "out", {"r.jsonl", "summary.json"}, RunFolder::Existing::refuse);
+        EXPECT_EQ(fresh.results(), dir_ / "out" / "r.jsonl");
+    }
+    write("out/summary.json", "{}");
+    try {
+        RunFolder(dir_ / "out", {"r.jsonl", "summary.json"}, RunFolder::Existing::refuse);
+        FAIL() << "no error";
+    } catch (const vpod::IoError& e) {
+        EXPECT_EQ(e.file(), dir_ / "out");
+        EXPECT_NE(e.problem().find("summary.json"), std::string::npos) << e.what();
+        EXPECT_NE(e.problem().find("--overwrite"), std::string::npos) << e.what();
+    }
+    const RunFolder resumed(dir_ / "out", {"r.jsonl", "summary.json"}, RunFolder::Existing::resume);
+    EXPECT_EQ(resumed.results(), dir_ / "out" / "r.jsonl");
+}
+
+TEST_F(Batch, AnOverwritingRunReplacesTheResultsOnlyWhenItCommits) {
+    using vpod::cli::RunFolder;
+    fs::create_directories(dir_ / "out");
+    write("out/r.jsonl", "{\"item\":\"old\"}\n");
+    {
+        // A run that ends without commit (it threw, or was stopped) leaves the old results whole.
+        const RunFolder folder(dir_ / "out", {"r.jsonl"}, RunFolder::Existing::overwrite);
+        ASSERT_NE(folder.results(), dir_ / "out" / "r.jsonl");
+        vpod::cli::run_batch(numbered_items(2), square, folder.results(), {});
+        EXPECT_EQ(read("out/r.jsonl"), "{\"item\":\"old\"}\n");
+    }
+    EXPECT_EQ(read("out/r.jsonl"), "{\"item\":\"old\"}\n");
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "out"), fs::directory_iterator()), 2);  // r.jsonl, the lock
+
+    RunFolder folder(dir_ / "out", {"r.jsonl"}, RunFolder::Existing::overwrite);
+    vpod::cli::run_batch(numbered_items(2), square, folder.results(), {});
+    folder.commit();
+    EXPECT_EQ(folder.results(), dir_ / "out" / "r.jsonl");
+    EXPECT_EQ(by_item("out/r.jsonl").size(), 2u);
+    EXPECT_EQ(by_item("out/r.jsonl").count("old"), 0u);
 }
 
 TEST_F(Batch, ReadersIgnoreATornLastLineAndNameABadOne) {

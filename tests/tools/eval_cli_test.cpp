@@ -5,10 +5,13 @@
 #include "../support/run_vpod.hpp"
 #include "../support/scratch_dir.hpp"
 
+#include "vpod/batch.hpp"
 #include "vpod/engine/database_file.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -139,6 +142,57 @@ TEST_F(EvalCli, AnUnreadableSceneIsReportedAndTheRunGoesOn) {
     EXPECT_EQ(resumed.status, 11);
     EXPECT_NE(resumed.out.find("3 skipped"), std::string::npos) << resumed.out;
     EXPECT_EQ(slurp(dir_ / "out" / "summary.json"), before);
+}
+
+TEST_F(EvalCli, AnOutputFolderInUseByAnotherRunIsLeftAlone) {
+    // This process stands in for a first run still going: it holds the folder's lock.
+    std::filesystem::create_directories(dir_ / "busy");
+    std::ofstream(dir_ / "busy" / "results.jsonl") << "{\"item\":\"a_chair.json\",\"running\":true}\n";
+    const std::string before = slurp(dir_ / "busy" / "results.jsonl");
+    const cli::FolderLock first(dir_ / "busy");
+    for (const char* more : {"", "--resume", "--overwrite"}) {
+        const test::RunResult second = run(eval("busy", more));
+        EXPECT_EQ(second.status, 2) << more;
+        EXPECT_NE(second.err.find("in use by another vpod run (pid " + std::to_string(::getpid()) + ")"), std::string::npos)
+            << second.err;
+        EXPECT_EQ(slurp(dir_ / "busy" / "results.jsonl"), before) << more;
+        EXPECT_FALSE(std::filesystem::exists(dir_ / "busy" / "summary.json")) << more;
+    }
+}
+
+TEST_F(EvalCli, ARerunNeedsResumeOrOverwriteAndOverwriteReplacesTheOutputs) {
+    ASSERT_EQ(run(eval("out", "--threads 1")).status, 0);
+    std::ofstream(dir_ / "out" / "summary.json") << "{\"scans\": 99}\n";  // to see it replaced
+    const std::vector<std::string> before = lines("out");
+
+    const test::RunResult again = run(eval("out"));
+    EXPECT_EQ(again.status, 2);
+    EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.err;
+    EXPECT_EQ(lines("out"), before);
+    EXPECT_EQ(summary("out")["scans"], 99);
+
+    EXPECT_EQ(run(eval("out", "--resume --overwrite")).status, 1);
+
+    const test::RunResult overwritten = run(eval("out", "--overwrite --threads 1"));
+    ASSERT_EQ(overwritten.status, 0) << overwritten.err;
+    EXPECT_EQ(lines("out").size(), 2u);
+    EXPECT_EQ(summary("out")["scans"], 2);
+    std::vector<std::string> names;
+    for (const auto& entry : std::filesystem::directory_iterator(dir_ / "out")) names.push_back(entry.path().filename());
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{".vpod.lock", "report.md", "results.jsonl", "roc.csv", "roc.png", "roc.svg",
+                                               "summary.json"}));
+}
+
+TEST_F(EvalCli, AnOutputThatIsAnInputIsRefused) {
+    // The scans' folder as --out: summary.json would become a scene of the next run.
+    ASSERT_EQ(run(eval("out", "--threads 1")).status, 0);
+    std::filesystem::copy_file(dir_ / "out" / "summary.json", dir_ / "scenes" / "summary.json");
+    const test::RunResult result = run("eval --scenes " + (dir_ / "scenes").string() + " --db " + db_ + " --out " +
+                                       (dir_ / "scenes").string() + " --resume");
+    EXPECT_EQ(result.status, 1);
+    EXPECT_NE(result.err.find("summary.json"), std::string::npos) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "scenes" / "results.jsonl"));
 }
 
 TEST_F(EvalCli, BadArgumentsAndInputsExitWithTheirStatus) {

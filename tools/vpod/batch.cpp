@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -248,6 +249,64 @@ void ResultsWriter::write(const json& line) {
         if (n <= 0) throw IoError(path_, "cannot write: " + errno_text());
         written += static_cast<std::size_t>(n);
     }
+}
+
+FolderLock::FolderLock(const fs::path& dir) {
+    std::error_code error;
+    fs::create_directories(dir, error);
+    if (error) throw IoError(dir, "cannot create the folder: " + error.message());
+    const fs::path file = dir / ".vpod.lock";
+    fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw IoError(file, "cannot open for locking: " + errno_text());
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        const int code = errno;
+        char text[32] = {};
+        const ssize_t got = ::pread(fd_, text, sizeof text - 1, 0);
+        ::close(fd_);
+        if (code != EWOULDBLOCK) throw IoError(file, std::string("cannot lock: ") + std::strerror(code));
+        // The holder may not have written its pid yet (it writes it just after locking).
+        std::string pid(text, static_cast<std::size_t>(std::max<ssize_t>(got, 0)));
+        pid = std::string(trim(pid.substr(0, pid.find('\n'))));
+        const bool number = !pid.empty() && std::all_of(pid.begin(), pid.end(), [](unsigned char c) { return std::isdigit(c); });
+        throw IoError(dir, "in use by another vpod run (" + (number ? "pid " + pid : std::string("pid unknown")) +
+                               "); wait for it to end, or give another output folder");
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+        const std::string problem = errno_text();
+        ::close(fd_);
+        throw IoError(file, "cannot write: " + problem);
+    }
+}
+
+FolderLock::~FolderLock() { ::close(fd_); }
+
+RunFolder::RunFolder(const fs::path& dir, std::vector<std::string> outputs, Existing existing)
+    : lock_(dir), results_(dir / outputs.at(0)), writing_(results_) {
+    std::error_code error;
+    // Under the lock nobody else writes here: a temporary left by a killed run is stale.
+    const fs::path temporary = dir / ("." + outputs[0] + ".new");
+    fs::remove(temporary, error);
+    if (error) throw IoError(temporary, "cannot remove: " + error.message());
+    if (existing == Existing::overwrite) writing_ = temporary;
+    if (existing != Existing::refuse) return;
+    std::string found;
+    for (const std::string& name : outputs)
+        if (fs::exists(dir / name, error)) found += (found.empty() ? "" : ", ") + name;
+    if (!found.empty())
+        throw IoError(dir, "holds an earlier run's outputs (" + found +
+                               "): give --resume to go on with it, or --overwrite to replace them when this run ends");
+}
+
+RunFolder::~RunFolder() {
+    if (writing_ != results_) ::unlink(writing_.c_str());
+}
+
+void RunFolder::commit() {
+    if (writing_ == results_) return;
+    if (::rename(writing_.c_str(), results_.c_str()) != 0)
+        throw IoError(results_, "cannot rename the new results onto it: " + errno_text());
+    writing_ = results_;
 }
 
 void for_each_result(const fs::path& results, const std::function<void(const json&)>& visit) {

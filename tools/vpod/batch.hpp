@@ -83,6 +83,54 @@ private:
     std::mutex mutex_;
 };
 
+/// Exclusive use of an output folder by one run: an advisory lock (flock(2)) on the file
+/// `.vpod.lock` in it, which holds the pid of the run that has it. The lock goes with the
+/// process, so a killed run leaves none behind; the file stays (removing it would let a third
+/// run lock a new file while the second still holds the old one).
+class FolderLock {
+public:
+    /// Creates `dir` if need be and takes its lock without waiting. Throws IoError naming the
+    /// folder, and the pid of the run that holds it, when another run has it.
+    explicit FolderLock(const std::filesystem::path& dir);
+    ~FolderLock();
+    FolderLock(const FolderLock&) = delete;
+    FolderLock& operator=(const FolderLock&) = delete;
+
+private:
+    int fd_ = -1;
+};
+
+/// The output folder of a batch run, held (FolderLock) from before its first results line to
+/// after its last output, so that no other run truncates or mixes in results it owns.
+class RunFolder {
+public:
+    /// What to do with the outputs of an earlier run found in the folder.
+    enum class Existing {
+        refuse,     ///< an error: the folder holds results nobody asked to replace
+        resume,     ///< keep results and append to them (--resume)
+        overwrite,  ///< write new results beside them, renamed over them by commit() (--overwrite)
+    };
+
+    /// Locks `dir` (creating it) and looks for `outputs` in it: the names of every file the run
+    /// writes there, its results file first. Throws IoError naming the folder when it is locked,
+    /// or when `existing` is refuse and one of `outputs` is there.
+    RunFolder(const std::filesystem::path& dir, std::vector<std::string> outputs, Existing existing);
+    ~RunFolder();
+    RunFolder(const RunFolder&) = delete;
+    RunFolder& operator=(const RunFolder&) = delete;
+
+    /// Where the run writes its results lines (run_batch's `results`): the results file, or with
+    /// overwrite a temporary beside it that a run ending without commit() removes again.
+    const std::filesystem::path& results() const noexcept { return writing_; }
+    /// With overwrite, renames the new results over the old (once the run is complete). Throws
+    /// IoError.
+    void commit();
+
+private:
+    FolderLock lock_;
+    std::filesystem::path results_, writing_;
+};
+
 /// Calls `visit` on each line of a results file, parsed, in file order, holding one line at a
 /// time. A last line with no newline is a killed run's torn write and is skipped, and so are
 /// blank lines. Throws IoError ("<file>: line 3: ...") when the file is missing or unreadable or

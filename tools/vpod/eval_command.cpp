@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 
+#include "output_paths.hpp"
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
 #include "vpod/roc_plot.hpp"
@@ -48,6 +49,7 @@ struct EvalOptions {
     std::string scenes, manifest, db, out, shard;
     int threads = 0;
     bool resume = false;
+    bool overwrite = false;
 };
 
 struct MergeOptions {
@@ -330,12 +332,6 @@ void exit_for_failures(std::size_t failed) {
     throw CLI::RuntimeError(kFailedScansBase + static_cast<int>(std::min<std::size_t>(failed, kMaxFailedScansStatus)));
 }
 
-void create_folder(const fs::path& dir) {
-    std::error_code error;
-    fs::create_directories(dir, error);
-    if (error) throw IoError(dir, "cannot create the folder: " + error.message());
-}
-
 void run_eval(const EvalOptions& options) {
     if (options.scenes.empty() == options.manifest.empty())
         throw CLI::ValidationError("eval", "give exactly one of --scenes DIR and --manifest FILE");
@@ -365,7 +361,18 @@ void run_eval(const EvalOptions& options) {
         throw IoError(options.db, error.what());
     }
     const fs::path out = options.out;
-    create_folder(out);
+    const std::vector<std::string> outputs = {"results.jsonl", "roc.csv", "summary.json", "roc.svg", "roc.png", "report.md"};
+    std::vector<NamedPath> inputs{{"--db", options.db}, {"--manifest", options.manifest}}, written;
+    for (const BatchItem& item : items) {
+        inputs.push_back({"scan", item.path});
+        if (item.path.extension() != ".json") inputs.push_back({"ground truth", ground_truth_path(item.path)});
+    }
+    for (const std::string& name : outputs) written.push_back({"--out", out / name});
+    check_output_paths(inputs, written);
+    RunFolder folder(out, outputs,
+                     options.resume      ? RunFolder::Existing::resume
+                     : options.overwrite ? RunFolder::Existing::overwrite
+                                         : RunFolder::Existing::refuse);
     const fs::path results = out / "results.jsonl";
 
     const auto start = std::chrono::steady_clock::now();
@@ -384,7 +391,8 @@ void run_eval(const EvalOptions& options) {
     batch.threads = options.threads;
     batch.resume = options.resume;
     batch.progress = stderr_progress("scans");
-    const BatchCounts counts = run_batch(items, work, results, batch);
+    const BatchCounts counts = run_batch(items, work, folder.results(), batch);
+    folder.commit();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("shard %zu/%zu: %zu scans done, %zu failed, %zu skipped (resume) in %.1f s (%.2f scans/s)\n", shard.index,
                 shard.count, counts.done, counts.failed, counts.skipped, seconds,
@@ -395,7 +403,7 @@ void run_eval(const EvalOptions& options) {
 void run_merge(const MergeOptions& options) {
     std::vector<fs::path> results;
     for (const std::string& shard : options.shards) results.push_back(fs::path(shard) / "results.jsonl");
-    create_folder(options.out);
+    const FolderLock lock(options.out);
     exit_for_failures(write_outputs(results, options.out));
 }
 
@@ -414,7 +422,11 @@ void add_eval_command(CLI::App& app) {
     eval->add_option("--out", options->out, "Folder for results.jsonl, roc.csv, summary.json, roc.svg/png, report.md");
     eval->add_option("--threads", options->threads, "Worker threads (0: all cores)")->capture_default_str()
         ->check(CLI::NonNegativeNumber);
-    eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
+    CLI::Option* resume =
+        eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
+    eval->add_flag("--overwrite", options->overwrite,
+                   "Replace the outputs of an earlier run in --out, once this run has completed")
+        ->excludes(resume);
     eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
 
