@@ -267,7 +267,7 @@ TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
     const nlohmann::json info = nlohmann::json::parse(out);
     EXPECT_EQ(info["full_models"], 3);
     EXPECT_EQ(info["bytes"], std::filesystem::file_size(db));
-    EXPECT_EQ(info["format_version"], 2);
+    EXPECT_EQ(info["format_version"], kDatabaseFormatVersion);
     ASSERT_EQ(info["classes"].size(), 2u);
     EXPECT_EQ(info["classes"][0]["class"], "chair");
     EXPECT_EQ(info["classes"][0]["full"], 2);

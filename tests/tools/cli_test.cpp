@@ -1,8 +1,10 @@
 // Runs the vpod program as a user would and checks its output and exit status.
 
+#include "../support/chair_scenes.hpp"
 #include "../support/run_vpod.hpp"
 #include "../support/scratch_dir.hpp"
 
+#include "vpod/engine/database_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 
 #include <gtest/gtest.h>
@@ -279,6 +281,108 @@ TEST_F(VpodCli, AcquireListsTheBuiltinsAndRefusesBadObjects) {
     EXPECT_EQ(run("acquire --mesh " + data("meshes/aws_ChairA_01.obj") + " --out " + (dir_ / "mesh").string()).status, 1);
     EXPECT_EQ(run("acquire --builtin box --mesh x.obj --out " + (dir_ / "both").string()).status, 1);
     for (const char* out : {"sofa", "box", "mesh", "both"}) EXPECT_FALSE(std::filesystem::exists(dir_ / out)) << out;
+}
+
+/// A labelled scan of bare floor (a 0.5 m square, 2 cm grid): detect finds no cluster in it, fast.
+std::filesystem::path write_floor_scan(const std::filesystem::path& dir) {
+    std::ofstream out(dir / "floor.pcd");
+    out << "FIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 625\nHEIGHT 1\n"
+           "VIEWPOINT 0 0 1.5 1 0 0 0\nPOINTS 625\nDATA ascii\n";
+    for (int i = 0; i < 25; ++i)
+        for (int j = 0; j < 25; ++j) out << 1 + 0.02 * i << " " << 0.02 * j << " 0 0\n";
+    return dir / "floor.pcd";
+}
+
+/// The engine tests' chairs-only database as a file.
+std::string write_chair_db(const std::filesystem::path& dir) {
+    vpod::save_database(vpod::test::chair_database(), dir / "chairs.vpod");
+    return (dir / "chairs.vpod").string();
+}
+
+TEST_F(VpodCli, NoOutputMayBeAnInputOrAnotherOutput) {
+    const std::filesystem::path scan = write_floor_scan(dir_);
+    const std::string db = write_chair_db(dir_);
+    std::filesystem::create_hard_link(scan, dir_ / "hard.pcd");
+    std::filesystem::create_symlink(scan, dir_ / "soft.pcd");
+    std::filesystem::create_directories(dir_ / "sub");
+    std::filesystem::copy_file(write_scan_scene(dir_), dir_ / "s.gt.json");
+    std::filesystem::create_directories(dir_ / "models");
+    std::ofstream(dir_ / "models" / "manifest.json") << R"({"class": "chair", "scans": []})";
+    const std::string d = dir_.string() + "/", floor = scan.string();
+    const std::map<std::string, std::vector<std::string>> cases = {
+        {"detect " + floor + " --db " + db + " --out " + d + "./floor.pcd", {"--out", "SCAN"}},
+        {"detect " + floor + " --db " + db + " --out " + db, {"--out", "--db"}},
+        {"detect " + floor + " --db " + db + " --out " + d + "d.json --cloud-out " + d + "hard.pcd", {"--cloud-out", "SCAN"}},
+        {"detect " + floor + " --db " + db + " --out " + d + "x.ply --cloud-out " + d + "sub/../x.ply", {"--out", "--cloud-out"}},
+        {"segment " + floor + " --out-json " + d + "soft.pcd", {"--out-json", "IN"}},
+        {"vfh " + floor + " --out " + floor, {"--out", "IN"}},
+        {"convert " + floor + " " + d + "hard.pcd", {"OUT", "IN"}},
+        {"scan " + d + "s.gt.json --out " + d + "s.pcd", {"ground truth", "SCENE"}},
+        {"db build --models " + d + "models --out " + d + "models/manifest.json", {"--out", "--models"}},
+    };
+    const std::string scan_bytes = slurp(scan), db_bytes = slurp(db), scene_bytes = slurp(dir_ / "s.gt.json");
+    for (const auto& [arguments, names] : cases) {
+        const RunResult result = run(arguments);
+        EXPECT_EQ(result.status, 1) << arguments << "\n" << result.err;
+        for (const std::string& name : names) EXPECT_NE(result.err.find(name + " ("), std::string::npos) << result.err;
+    }
+    EXPECT_EQ(slurp(scan), scan_bytes);
+    EXPECT_EQ(slurp(db), db_bytes);
+    EXPECT_EQ(slurp(dir_ / "s.gt.json"), scene_bytes);
+    EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "soft.pcd"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "x.ply"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "d.json"));
+
+    // Streams are not files: both outputs may go to one.
+    const RunResult discarded = run("segment " + floor + " --out-json /dev/null --out-cloud /dev/null");
+    EXPECT_EQ(discarded.status, 0) << discarded.err;
+}
+
+TEST_F(VpodCli, DetectThatFailsLeavesEveryOutputAsItWas) {
+    const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
+    const std::string out = (dir_ / "detections.json").string(), cloud = (dir_ / "cloud.ply").string();
+    std::ofstream(out) << "old detections";
+    std::ofstream(cloud) << "old cloud";
+    std::ofstream(dir_ / "bad.gt.json") << "{\"objects\": [";
+    std::ofstream(dir_ / "floor.gt.json") << "{\"objects\": []}";
+    const std::string detect = "detect " + scan + " --db " + db + " --out " + out;
+    for (const std::string& more : {" --cloud-out " + (dir_ / "none" / "c.ply").string(), std::string(" --cloud-out /dev/full"),
+                                    " --cloud-out " + cloud + " --truth " + (dir_ / "missing.gt.json").string(),
+                                    " --cloud-out " + cloud + " --truth " + (dir_ / "bad.gt.json").string()}) {
+        const RunResult result = run(detect + more);
+        EXPECT_EQ(result.status, 2) << more << "\n" << result.err;
+        EXPECT_EQ(slurp(out), "old detections") << more;
+        EXPECT_EQ(slurp(cloud), "old cloud") << more;
+    }
+    EXPECT_TRUE(std::filesystem::is_character_file("/dev/full"));
+    const RunResult result = run(detect + " --cloud-out " + cloud + " --truth " + (dir_ / "floor.gt.json").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_TRUE(nlohmann::json::parse(slurp(out)).contains("detections"));
+    EXPECT_EQ(vpod::read_cloud(cloud).size(), 625u);
+    EXPECT_NE(result.out.find("furniture found: 0 of 0"), std::string::npos) << result.out;
+}
+
+TEST_F(VpodCli, OutputsStreamToDevicesPipesAndStandardOutputAndFollowLinks) {
+    const std::string scan = write_floor_scan(dir_).string(), db = write_chair_db(dir_);
+    const std::string detect = "detect " + scan + " --db " + db;
+    for (const char* stream : {"-", "/dev/stdout"}) {
+        const RunResult result = run(detect + " --out " + stream);
+        ASSERT_EQ(result.status, 0) << stream << ": " << result.err;
+        EXPECT_EQ(result.out.rfind("{\n", 0), 0u) << result.out;
+        EXPECT_NE(result.out.find("\"detections\""), std::string::npos) << result.out;
+    }
+    EXPECT_TRUE(std::filesystem::is_symlink("/dev/stdout"));
+    const RunResult discarded = run(detect + " --out /dev/null --cloud-out /dev/null");
+    EXPECT_EQ(discarded.status, 0) << discarded.err;
+    EXPECT_TRUE(std::filesystem::is_character_file("/dev/null"));
+
+    // A link is followed: its target is replaced, in the target's folder, and the link stays.
+    std::filesystem::create_directories(dir_ / "real");
+    std::ofstream(dir_ / "real" / "detections.json") << "old";
+    std::filesystem::create_symlink(dir_ / "real" / "detections.json", dir_ / "link.json");
+    ASSERT_EQ(run(detect + " --out " + (dir_ / "link.json").string()).status, 0);
+    EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "link.json"));
+    EXPECT_TRUE(nlohmann::json::parse(slurp(dir_ / "real" / "detections.json")).contains("detections"));
 }
 
 }  // namespace

@@ -190,5 +190,32 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
     }
 }
 
+TEST_F(DetectorOptionsCli, DetectWarnsOfAFloorNotAtZeroASensorInAClusterAndAnotherScansTruth) {
+    const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
+    const std::string out = " --db " + db_ + " --out " + (dir_ / "d.json").string();
+    test::RunResult result = run("detect " + scan + out + " --truth " + (dir_ / "scans" / "far_chair.gt.json").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_EQ(result.err.find("warning"), std::string::npos) << result.err;
+
+    // The same scan 1.27 m lower, as a real scan with the sensor at the origin would be.
+    ASSERT_EQ(run("convert " + scan + " " + (dir_ / "low.xyz").string()).status, 0);
+    std::ifstream in(dir_ / "low.xyz");
+    std::ofstream lowered(dir_ / "lowered.xyz");
+    for (float x, y, z; in >> x >> y >> z;) lowered << x << ' ' << y << ' ' << z - 1.27f << '\n';
+    lowered.close();
+    result = run("detect " + (dir_ / "lowered.xyz").string() + out + " --sensor-pose 0 0 0.23");
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_NE(result.err.find("not near z = 0"), std::string::npos) << result.err;
+
+    // A sensor pose inside the chair.
+    result = run("detect " + scan + out + " --sensor-pose 3.1 -0.4 0.4");
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_NE(result.err.find("sensor position lies inside cluster"), std::string::npos) << result.err;
+
+    // The other scan's ground truth.
+    result = run("detect " + scan + out + " --truth " + (dir_ / "scans" / "chair_and_board.gt.json").string());
+    EXPECT_NE(result.err.find("is it this scan's ground truth?"), std::string::npos) << result.err;
+}
+
 }  // namespace
 }  // namespace vpod

@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "detection_json.hpp"
 #include "detector_options.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/detector.hpp"
@@ -15,6 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -216,7 +219,61 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
                 wrong_class, false_positives);
 }
 
+/// What a user needs to hear about the input before trusting an empty or odd answer: a floor
+/// that is not at z = 0 (a scan in another frame), a sensor inside a cluster (a wrong pose), a
+/// --truth written for another scan.
+std::vector<std::string> input_warnings(const DetectOptions& options, const PointCloud& scan, const Points& world_points,
+                                        const Eigen::Isometry3f& pose, const DetectionResult& result) {
+    std::vector<std::string> warnings;
+    std::vector<float> heights;
+    for (Eigen::Index i = 0; i < world_points.cols(); ++i)
+        if (world_points.col(i).allFinite()) heights.push_back(world_points(2, i));
+    constexpr std::size_t kEnoughPoints = 1000;
+    constexpr float kFloorBand = 0.3f;
+    if (heights.size() >= kEnoughPoints) {
+        const auto low = heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 100);
+        std::nth_element(heights.begin(), low, heights.end());
+        if (std::abs(*low) > kFloorBand) {
+            char text[256];
+            std::snprintf(text, sizeof text,
+                          "the lowest points lie at z = %.2f m (1st percentile), not near z = 0: the detector expects "
+                          "a z-up world frame with the floor at z = 0 (see --frame and --sensor-pose)",
+                          static_cast<double>(*low));
+            warnings.push_back(text);
+        }
+    }
+    const Eigen::Vector3f sensor = pose.translation();
+    for (const Detection& detection : result.detections) {
+        Eigen::AlignedBox3f box;
+        for (std::uint32_t i : detection.points) box.extend(world_points.col(i));
+        if (!box.isEmpty() && box.contains(sensor))
+            warnings.push_back("the sensor position lies inside cluster " + std::to_string(detection.cluster) +
+                               "'s bounding box: is the sensor pose (VIEWPOINT or --sensor-pose) right?");
+    }
+    if (!options.truth.empty()) {
+        // vpod scan's truth counts the scan's points and each object's labelled points.
+        const json truth = read_json(options.truth);
+        const json points = truth.value("points", json());
+        bool same = !points.is_number_unsigned() || points.get<std::size_t>() == scan.size();
+        if (same && scan.has_label() && truth.value("objects", json()).is_array()) {
+            std::map<std::uint32_t, std::size_t> labelled;
+            for (std::uint32_t label : scan.label) ++labelled[label];
+            for (const json& object : truth["objects"]) {
+                const json id = object.value("id", json()), count = object.value("points", json());
+                if (id.is_number_unsigned() && count.is_number_unsigned())
+                    same = same && labelled[id.get<std::uint32_t>()] == count.get<std::size_t>();
+            }
+        }
+        if (!same)
+            warnings.push_back(options.truth + " does not count the points of " + options.scan +
+                               " (in all or per object): is it this scan's ground truth?");
+    }
+    return warnings;
+}
+
 void run_detect(DetectOptions& options) {
+    check_output_paths({{"SCAN", options.scan}, {"--db", options.db}, {"--truth", options.truth}},
+                       {{"--out", options.out}, {"--cloud-out", options.cloud_out}});
     const PointCloud scan = read_cloud(options.scan);
     const Eigen::Isometry3f pose = sensor_pose(options, scan);
     ModelDatabase database = load_database(options.db);
@@ -229,18 +286,23 @@ void run_detect(DetectOptions& options) {
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("detect", error.what());
     }
+    const Points world_points = options.frame == CloudFrame::camera
+                                    ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
+                                             pose.translation())
+                                    : scan.points;
+    // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
     const std::string json_text = detections_json(options, *detector, result, pose).dump(1) + "\n";
-    write_file_atomically(options.out, json_text);
+    std::vector<FileContents> outputs{{options.out, json_text}};
+    std::string cloud_bytes;
     if (!options.cloud_out.empty()) {
-        const Points world_points = options.frame == CloudFrame::camera
-                                        ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
-                                                 pose.translation())
-                                        : scan.points;
         const std::optional<CloudFormat> format = format_for_extension(options.cloud_out);
-        write_cloud(options.cloud_out, labeled_cloud(*detector, scan, world_points, result),
-                    format.value_or(CloudFormat::PlyBinary));
+        cloud_bytes = encode_cloud(labeled_cloud(*detector, scan, world_points, result), format.value_or(CloudFormat::PlyBinary));
+        outputs.push_back({options.cloud_out, cloud_bytes});
     }
+    for (const std::string& warning : input_warnings(options, scan, world_points, pose, result))
+        std::fprintf(stderr, "vpod: warning: %s\n", warning.c_str());
     if (!options.truth.empty()) print_truth_table(options, *detector, scan, result);
+    write_files_atomically(outputs);
     std::size_t classified = 0;
     for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
     const DetectionTimings& t = result.timing;

@@ -8,6 +8,7 @@
 #include "detection_json.hpp"
 #include "detector_options.hpp"
 
+#include "output_paths.hpp"
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
 #include "vpod/roc_plot.hpp"
@@ -49,6 +50,7 @@ constexpr int kMaxFailedScansStatus = 100;
 struct EvalOptions {
     std::string scenes, manifest, db, out, shard;
     bool resume = false;
+    bool overwrite = false;
     bool explain = false;
     DetectorOptions detector;
 };
@@ -389,6 +391,7 @@ std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& 
                     std::string(method_name(static_cast<Method>(m))).c_str(), s.methods[m].best_tpr,
                     s.methods[m].fpr_at_best_tpr, s.methods[m].tpr_at_fpr_5, s.methods[m].auc);
     std::printf("wrote %s/{config.json,roc.csv,summary.json,roc.svg,roc.png,report.md}\n", out.string().c_str());
+    for (const std::string& failure : outcome.failed) std::fprintf(stderr, "vpod: failed: %s\n", failure.c_str());
     return outcome.failed.size();
 }
 
@@ -397,12 +400,6 @@ std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& 
 void exit_for_failures(std::size_t failed) {
     if (failed == 0) return;
     throw CLI::RuntimeError(kFailedScansBase + static_cast<int>(std::min<std::size_t>(failed, kMaxFailedScansStatus)));
-}
-
-void create_folder(const fs::path& dir) {
-    std::error_code error;
-    fs::create_directories(dir, error);
-    if (error) throw IoError(dir, "cannot create the folder: " + error.message());
 }
 
 void run_eval(const EvalOptions& options) {
@@ -439,7 +436,19 @@ void run_eval(const EvalOptions& options) {
         throw IoError(options.db, error.what());
     }
     const fs::path out = options.out;
-    create_folder(out);
+    const std::vector<std::string> outputs = {"results.jsonl", kConfigFile, "roc.csv", "summary.json",
+                                              "roc.svg",       "roc.png",   "report.md"};
+    std::vector<NamedPath> inputs{{"--db", options.db}, {"--manifest", options.manifest}}, written;
+    for (const BatchItem& item : items) {
+        inputs.push_back({"scan", item.path});
+        if (item.path.extension() != ".json") inputs.push_back({"ground truth", ground_truth_path(item.path)});
+    }
+    for (const std::string& name : outputs) written.push_back({"--out", out / name});
+    check_output_paths(inputs, written);
+    RunFolder folder(out, outputs,
+                     options.resume      ? RunFolder::Existing::resume
+                     : options.overwrite ? RunFolder::Existing::overwrite
+                                         : RunFolder::Existing::refuse);
     const fs::path results = out / "results.jsonl";
     if (options.resume) {
         std::error_code missing;
@@ -449,7 +458,9 @@ void run_eval(const EvalOptions& options) {
                                                  " (another database or other detector options: use another --out)");
         if (fs::exists(results, missing)) for_each_result(results, [&](const json& line) { check_fingerprint(results, line, run); });
     }
-    write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
+    // Written first so that a killed run can be resumed and merged; an overwriting run leaves
+    // the old one's until it completes (write_outputs).
+    if (!options.overwrite) write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
 
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
@@ -475,7 +486,8 @@ void run_eval(const EvalOptions& options) {
     batch.threads = static_cast<int>(threads);
     batch.resume = options.resume;
     batch.progress = stderr_progress("scans");
-    const BatchCounts counts = run_batch(items, work, results, batch);
+    const BatchCounts counts = run_batch(items, work, folder.results(), batch);
+    folder.commit();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("shard %zu/%zu: %zu scans done, %zu failed, %zu skipped (resume) in %.1f s (%.2f scans/s)\n", shard.index,
                 shard.count, counts.done, counts.failed, counts.skipped, seconds,
@@ -495,7 +507,7 @@ void run_merge(const MergeOptions& options) {
                                                               ": the shards are of different runs");
         if (!run) run = std::move(shard_run);
     }
-    create_folder(options.out);
+    const FolderLock lock(options.out);
     exit_for_failures(write_outputs(results, options.out, *run));
 }
 
@@ -512,7 +524,11 @@ void add_eval_command(CLI::App& app) {
                      "Instead of --scenes: a file listing scans or scene files, one per line, relative to it");
     eval->add_option("--db", options->db, "Model database (.vpod, from `vpod db build`)");
     eval->add_option("--out", options->out, "Folder for results.jsonl, roc.csv, summary.json, roc.svg/png, report.md");
-    eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
+    CLI::Option* resume =
+        eval->add_flag("--resume", options->resume, "Keep results.jsonl and skip the scans it already has");
+    eval->add_flag("--overwrite", options->overwrite,
+                   "Replace the outputs of an earlier run in --out, once this run has completed")
+        ->excludes(resume);
     eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
     eval->add_flag("--explain", options->explain,
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");

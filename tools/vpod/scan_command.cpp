@@ -2,6 +2,7 @@
 // ground truth (sensor, objects, points per object) in scan.gt.json beside it.
 
 #include "commands.hpp"
+#include "output_paths.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -10,6 +11,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace vpod::cli {
 namespace {
@@ -35,8 +37,8 @@ scanner::Scan write_scan(const scanner::LoadedScene& loaded, const std::filesyst
     // Both files are encoded before either is written, so an error leaves neither behind.
     const std::string truth = scanner::ground_truth_json(loaded, result, visibility).dump(2) + "\n";
     const std::string cloud = encode_cloud(result.cloud, *format);
-    write_file_atomically(cloud_path, cloud);
-    write_file_atomically(ground_truth_path(cloud_path), truth);
+    const std::filesystem::path truth_path = ground_truth_path(cloud_path);
+    write_files_atomically(std::vector<FileContents>{{cloud_path, cloud}, {truth_path, truth}});
     return result;
 }
 
@@ -47,6 +49,8 @@ void add_scan_command(CLI::App& app) {
     command->add_option("--out", options->out, "Cloud to write (.pcd, .ply, .xyz); the ground truth goes to <name>.gt.json")
         ->required();
     command->callback([options] {
+        check_output_paths({{"SCENE", options->scene}},
+                           {{"--out", options->out}, {"ground truth", ground_truth_path(options->out)}});
         const scanner::LoadedScene loaded = scanner::load_scene(options->scene);
         const scanner::Scan result = write_scan(loaded, options->out);
         std::cout << result.cloud.size() << " points from " << result.rays_cast << " rays; wrote " << options->out
