@@ -9,7 +9,9 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 scene=${1:-"$root/data/office30/office_05.json"}
 bash "$root/tools/install-deps.sh"
-bash "$root/tools/build.sh" "$root/build" -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF
+# Only the vpod target, and no test or benchmark option touched: tools/test.sh builds its suite in
+# the same folder, before or after.
+bash "$root/tools/build.sh" "$root/build" -DVPOD_SANITIZE=OFF -DVPOD_BUILD_FUZZERS=OFF -- vpod
 vpod="$root/build/tools/vpod"
 out="$root/build/demo"
 mkdir -p "$out"
