@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -58,6 +59,17 @@ void check_output(const Points& model, std::size_t clusters, std::uint32_t exclu
 }
 
 std::uint32_t cluster_mask(std::size_t cluster) { return 1u << (1 + cluster % kMaskBits); }
+
+// VPOD_EMBREE_CONFIG, when set, is Embree's device configuration ("isa=avx2"): CI runs the
+// tests on each of Embree's code paths whatever the machine's CPU.
+RTCDevice new_embree_device() {
+    const char* config = std::getenv("VPOD_EMBREE_CONFIG");
+    const RTCDevice device = rtcNewDevice(config);
+    if (device == nullptr)
+        throw std::runtime_error(std::string("OcclusionScene: Embree failed to create a device") +
+                                 (config ? std::string(" (VPOD_EMBREE_CONFIG=") + config + ")" : ""));
+    return device;
+}
 
 }  // namespace
 
@@ -122,8 +134,7 @@ OcclusionScene::OcclusionScene(const Points& world, std::span<const Indices> clu
     Impl& s = *impl_;
     s.viewpoint = viewpoint;
     s.params = params;
-    s.device = rtcNewDevice(nullptr);
-    if (s.device == nullptr) throw std::runtime_error("OcclusionScene: Embree failed to create a device");
+    s.device = new_embree_device();
 
     const float tangent = std::tan(params.cone_half_angle_deg * std::numbers::pi_v<float> / 180.0f);
     std::vector<std::vector<Eigen::Vector4f>> discs(clusters.size() + 1);  // last: background
@@ -180,6 +191,9 @@ void OcclusionScene::visible(const Points& model, std::uint32_t excluded_cluster
         alignas(64) int valid[kPacket];
         for (Eigen::Index first = range.begin(); first < range.end(); first += kPacket) {
             const Eigen::Index last = std::min<Eigen::Index>(first + kPacket, range.end());
+            // Every lane a finite ray, the untraced ones with tnear > tfar: without native 16-wide
+            // kernels (AVX2, SSE) Embree ignores the valid mask and traces each lane with
+            // tnear <= tfar, and its assertions abort on a lane of garbage.
             for (std::size_t k = 0; k < kPacket; ++k) {
                 valid[k] = 0;
                 rays.org_x[k] = s.viewpoint.x();
@@ -191,7 +205,7 @@ void OcclusionScene::visible(const Points& model, std::uint32_t excluded_cluster
                 rays.flags[k] = 0;
                 rays.dir_x[k] = rays.dir_y[k] = 0;
                 rays.dir_z[k] = 1;
-                rays.tfar[k] = 0;
+                rays.tfar[k] = -1;
                 const Eigen::Index i = first + static_cast<Eigen::Index>(k);
                 if (i >= last) continue;
                 const Eigen::Vector3f d = model.col(i) - s.viewpoint;

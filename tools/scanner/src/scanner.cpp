@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -69,6 +70,17 @@ void check_embree(RTCDevice device, const char* what) {
                              std::to_string(int(error)) + ")");
 }
 
+// VPOD_EMBREE_CONFIG, when set, is Embree's device configuration ("isa=avx2"): CI runs the
+// tests on each of Embree's code paths whatever the machine's CPU.
+RTCDevice new_embree_device() {
+    const char* config = std::getenv("VPOD_EMBREE_CONFIG");
+    const RTCDevice device = rtcNewDevice(config);
+    if (!device)
+        throw std::runtime_error(std::string("Embree failed to create a device") +
+                                 (config ? std::string(" (VPOD_EMBREE_CONFIG=") + config + ")" : ""));
+    return device;
+}
+
 void fill_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin,
                const Eigen::Vector3f& direction, float far) {
     RTCRay16& ray = packet.ray;
@@ -86,6 +98,13 @@ void fill_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin,
     ray.flags[lane] = 0;
     packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
     packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+}
+
+// A lane past the end of the scan line: a finite ray that every Embree path skips. The valid
+// mask alone is not enough: without native 16-wide kernels (AVX2, SSE) Embree splits the packet
+// and keeps every lane with tnear <= tfar, and its assertions abort on a lane of garbage.
+void mask_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin) {
+    fill_lane(packet, lane, origin, Eigen::Vector3f::UnitX(), -1);
 }
 
 }  // namespace
@@ -141,8 +160,7 @@ struct ScanWorld::Impl {
     std::size_t triangles = 0;
 
     Impl() {
-        device = rtcNewDevice(nullptr);
-        if (!device) throw std::runtime_error("Embree failed to create a device");
+        device = new_embree_device();
         scene = rtcNewScene(device);
         check_embree(device, "create a scene");
         rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
@@ -362,6 +380,10 @@ std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                                         tilt.turned(jitter_tilt + sweep.cone * v), sweep.yaw),
                           s.max_range);
             }
+        }
+        for (int lane = lanes; lane < kPacket; ++lane) {
+            mask_lane(main_rays, lane, origin);
+            if (sweep.probe) mask_lane(probe_rays, lane, origin);
         }
         intersect(sweep.scene, context, valid, main_rays);
         if (sweep.probe) intersect(sweep.scene, context, valid, probe_rays);
