@@ -23,6 +23,8 @@ constexpr std::size_t kPacket = 16;
 constexpr unsigned kMaskBits = 31;
 constexpr std::size_t kMaxClusters = std::size_t{1} << 24;
 
+bool within_bounds(const Eigen::Vector3f& p) { return p.cwiseAbs().maxCoeff() <= max_occlusion_coordinate; }
+
 void check_params(const OcclusionParams& params, const Eigen::Vector3f& viewpoint, const char* who) {
     if (!(params.cone_half_angle_deg > 0.0f && params.cone_half_angle_deg <= 10.0f))
         throw std::invalid_argument(std::string(who) + ": cone_half_angle_deg must be in (0, 10], got " +
@@ -30,6 +32,16 @@ void check_params(const OcclusionParams& params, const Eigen::Vector3f& viewpoin
     if (!(params.min_gap >= 0.0f) || !std::isfinite(params.min_gap))
         throw std::invalid_argument(std::string(who) + ": min_gap must be finite and >= 0");
     if (!viewpoint.allFinite()) throw std::invalid_argument(std::string(who) + ": the viewpoint is not finite");
+    if (!within_bounds(viewpoint))
+        throw std::invalid_argument(std::string(who) + ": the viewpoint lies beyond +-1e6 m");
+}
+
+/// Finite world points must lie within the bounds (NaN columns are skipped everywhere).
+void check_world(const Points& world, const char* who) {
+    for (Eigen::Index i = 0; i < world.cols(); ++i)
+        if (world.col(i).allFinite() && !within_bounds(world.col(i)))
+            throw std::invalid_argument(std::string(who) + ": world point " + std::to_string(i) +
+                                        " lies beyond +-1e6 m");
 }
 
 /// The cluster of each world point (no_cluster for background), checking the lists.
@@ -130,6 +142,7 @@ OcclusionScene::OcclusionScene(const Points& world, std::span<const Indices> clu
                                const OcclusionParams& params)
     : impl_(std::make_unique<Impl>()) {
     check_params(params, viewpoint, "OcclusionScene");
+    check_world(world, "OcclusionScene");
     const std::vector<std::uint32_t> owner = cluster_of_points(world, clusters, "OcclusionScene");
     Impl& s = *impl_;
     s.viewpoint = viewpoint;
@@ -208,11 +221,13 @@ void OcclusionScene::visible(const Points& model, std::uint32_t excluded_cluster
                 rays.tfar[k] = -1;
                 const Eigen::Index i = first + static_cast<Eigen::Index>(k);
                 if (i >= last) continue;
+                const bool valid_point = model.col(i).allFinite() && within_bounds(model.col(i));
+                visible_out[static_cast<std::size_t>(i)] = valid_point ? 1 : 0;
+                if (!valid_point) continue;
                 const Eigen::Vector3f d = model.col(i) - s.viewpoint;
                 const float range_to_point = d.norm();
-                visible_out[static_cast<std::size_t>(i)] = d.allFinite() ? 1 : 0;
                 // Nothing can lie min_gap in front of a point nearer than min_gap: visible.
-                if (!d.allFinite() || !(range_to_point > s.params.min_gap)) continue;
+                if (!(range_to_point > s.params.min_gap)) continue;
                 // Unit directions: Embree's t is in units of the direction's length.
                 const Eigen::Vector3f u = d / range_to_point;
                 rays.dir_x[k] = u.x();
@@ -236,6 +251,7 @@ void visible_brute_force(const Points& world, std::span<const Indices> clusters,
                          const OcclusionParams& params, const Points& model, std::uint32_t excluded_cluster,
                          std::span<std::uint8_t> visible_out) {
     check_params(params, viewpoint, "visible_brute_force");
+    check_world(world, "visible_brute_force");
     const std::vector<std::uint32_t> owner = cluster_of_points(world, clusters, "visible_brute_force");
     check_output(model, clusters.size(), excluded_cluster, visible_out, "visible_brute_force");
     // The occluders, structure of arrays: offsets from the viewpoint and ranges.
@@ -257,7 +273,7 @@ void visible_brute_force(const Points& world, std::span<const Indices> clusters,
     tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, model.cols(), 64), [&](const auto& r) {
         for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
             const Eigen::Vector3f p = model.col(i) - viewpoint;
-            if (!p.allFinite()) {
+            if (!model.col(i).allFinite() || !within_bounds(model.col(i))) {
                 visible_out[static_cast<std::size_t>(i)] = 0;
                 continue;
             }

@@ -233,5 +233,37 @@ TEST(OcclusionScene, RejectsBadInput) {
     empty.visible(Points(3, 0), no_cluster, {});
 }
 
+// Embree aborts on a ray from beyond ~1.8e18 m: such a viewpoint must be an error, not a crash.
+TEST(OcclusionScene, FarCoordinatesAreRefusedBeforeEmbreeSeesThem) {
+    const Points world = wall(2.0f, 0.1f);
+    const std::vector<Indices> none;
+    Points model(3, 3);
+    model.col(0) = Eigen::Vector3f(3, 0, 1.5f);
+    model.col(1) = Eigen::Vector3f(2e18f, 0, 0);
+    model.col(2) = Eigen::Vector3f(0, -3e38f, 0);
+    std::vector<std::uint8_t> out(3, 7);
+    for (const Eigen::Vector3f& far : {Eigen::Vector3f(2e18f, 0, 1.5f), Eigen::Vector3f(0, 0, -2e6f)}) {
+        EXPECT_THROW(
+            {
+                const OcclusionScene scene(world, none, far);
+                scene.visible(model, no_cluster, out);
+            },
+            std::invalid_argument);
+        EXPECT_THROW(visible_brute_force(world, none, far, {}, model, no_cluster, out), std::invalid_argument);
+    }
+    Points far_world = world;
+    far_world.col(5) = Eigen::Vector3f(0, 2e18f, 0);
+    EXPECT_THROW(OcclusionScene(far_world, none, kSensor), std::invalid_argument);
+    EXPECT_THROW(visible_brute_force(far_world, none, kSensor, {}, model, no_cluster, out), std::invalid_argument);
+    // Model points beyond the bound count as invalid, like NaN ones: not visible, never traced.
+    const OcclusionScene scene(world, none, Eigen::Vector3f(0, 0, max_occlusion_coordinate));
+    scene.visible(model, no_cluster, out);
+    EXPECT_EQ(out[1], 0);
+    EXPECT_EQ(out[2], 0);
+    std::vector<std::uint8_t> exact(3, 7);
+    visible_brute_force(world, none, kSensor, {}, model, no_cluster, exact);
+    EXPECT_EQ(exact, (std::vector<std::uint8_t>{0, 0, 0}));
+}
+
 }  // namespace
 }  // namespace vpod

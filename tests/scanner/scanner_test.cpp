@@ -1,6 +1,8 @@
 #include "vpod/scanner/scanner.hpp"
+#include "vpod/scanner/scene.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include <cmath>
@@ -108,6 +110,36 @@ TEST(SensorModel, ValidateNamesTheBadField) {
     EXPECT_NE(message(s).find("20 million"), std::string::npos);
     const ScanWorld world(std::span<const LabeledMesh>{});
     EXPECT_THROW(scan(world, s), std::invalid_argument);
+}
+
+// Embree aborts on a ray from beyond ~1.8e18 m: such a sensor must be an error, not a crash.
+TEST(SensorModel, AFarPositionIsRefusedBeforeEmbreeSeesIt) {
+    SensorModel s;
+    s.position = {0, 0, max_scan_coordinate};
+    EXPECT_NO_THROW(validate(s));
+    const ScanWorld world(std::span<const LabeledMesh>{});
+    for (const float far : {2e6f, 2e18f, -1e30f}) {
+        s.position = {far, 0, 1.5f};
+        EXPECT_THROW(validate(s), std::invalid_argument) << far;
+        try {
+            (void)scan(world, s);
+            ADD_FAILURE() << "scanned from " << far;
+        } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("position"), std::string::npos) << e.what();
+        }
+        EXPECT_THROW((void)world.first_hit(s.position, {1, 0, 0}), std::invalid_argument) << far;
+    }
+    // A scene file with such a sensor is refused, pointing at the position.
+    const nlohmann::json scene = {{"sensor", {{"position", {2e18, 0, 1.5}}}}, {"objects", nlohmann::json::array()}};
+    try {
+        (void)parse_scene(scene, "far.json");
+        ADD_FAILURE() << "loaded a scene with the sensor at 2e18 m";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("/sensor/position"), std::string::npos) << e.what();
+    }
+    std::vector<LabeledMesh> objects{{box({0, 0, 0}, {1, 1, 1}), 1}};
+    objects[0].mesh.vertices(0, 6) = 2e18f;
+    EXPECT_THROW(ScanWorld{objects}, std::invalid_argument);
 }
 
 TEST(Scan, DefaultSweepIs1081By161RaysWithTheSensorViewpoint) {

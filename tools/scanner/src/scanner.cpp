@@ -81,6 +81,10 @@ RTCDevice new_embree_device() {
     return device;
 }
 
+bool within_bounds(const Eigen::Vector3f& p) {
+    return p.cwiseAbs().maxCoeff() <= max_scan_coordinate;
+}
+
 void fill_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin,
                const Eigen::Vector3f& direction, float far) {
     RTCRay16& ray = packet.ray;
@@ -111,6 +115,7 @@ void mask_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin) {
 
 void validate(const SensorModel& s) {
     require(s.position.allFinite(), "position", "must be finite");
+    require(within_bounds(s.position), "position", "must lie within +-1e6 m on each axis");
     const std::array<std::pair<float, const char*>, 15> values{{
         {s.yaw_deg, "yaw_deg"},
         {s.fov_deg, "fov_deg"},
@@ -209,6 +214,8 @@ ScanWorld::ScanWorld(std::span<const LabeledMesh> objects, bool with_floor)
         const std::string which = "ScanWorld: object " + std::to_string(i);
         if (!mesh.vertices.allFinite())
             throw std::invalid_argument(which + ": a vertex is not finite");
+        if (mesh.vertex_count() > 0 && mesh.vertices.cwiseAbs().maxCoeff() > max_scan_coordinate)
+            throw std::invalid_argument(which + ": a vertex lies beyond +-1e6 m");
         if (mesh.triangle_count() == 0) continue;
         if (mesh.triangles.maxCoeff() >= mesh.vertex_count())
             throw std::invalid_argument(which + ": a triangle index is outside the vertex list");
@@ -239,6 +246,8 @@ std::optional<RayHit> ScanWorld::first_hit(const Eigen::Vector3f& origin,
     if (!origin.allFinite() || !direction.allFinite() || direction.squaredNorm() == 0)
         throw std::invalid_argument("ScanWorld::first_hit: origin and direction must be finite "
                                     "and the direction non-zero");
+    if (!within_bounds(origin))
+        throw std::invalid_argument("ScanWorld::first_hit: the origin lies beyond +-1e6 m");
     if (!(min_range >= 0) || !(max_range >= min_range))
         throw std::invalid_argument("ScanWorld::first_hit: need 0 <= min_range <= max_range");
     // Unit direction: Embree's t is then the range in metres.

@@ -34,6 +34,11 @@ struct OcclusionParams {
     float min_gap = 0.03f;
 };
 
+/// Largest |x|, |y| or |z| (metres) of the viewpoint, world points and model points. Embree
+/// aborts on a ray from beyond ~1.8e18 m, and float geometry is far too coarse long before (a
+/// ulp is 6 cm at 1e6 m), so coordinates are refused well inside both.
+inline constexpr float max_occlusion_coordinate = 1e6f;
+
 /// `excluded_cluster` value that leaves every world point in.
 inline constexpr std::uint32_t no_cluster = std::numeric_limits<std::uint32_t>::max();
 
@@ -43,18 +48,20 @@ class OcclusionScene {
 public:
     /// `world`: the scan (NaN columns skipped); `clusters`: disjoint index lists into it (the
     /// candidates' clusters; points in none always occlude). Throws std::invalid_argument for
-    /// a non-finite viewpoint, bad params, an index out of range or in two clusters, more than
-    /// 2^24 clusters; std::runtime_error if Embree fails.
+    /// a non-finite viewpoint, a viewpoint or world point beyond max_occlusion_coordinate, bad
+    /// params, an index out of range or in two clusters, more than 2^24 clusters;
+    /// std::runtime_error if Embree fails.
     OcclusionScene(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
                    const OcclusionParams& params = {});
     ~OcclusionScene();
     OcclusionScene(OcclusionScene&&) noexcept;
     OcclusionScene& operator=(OcclusionScene&&) noexcept;
 
-    /// visible_out[i] = 1 if model column i is visible, 0 if occluded or not finite, with the
-    /// points of clusters[excluded_cluster] left out (no_cluster: none). Parallel over blocks
-    /// of rays; the same answer on any thread count. Model points in spatial order (e.g. as a
-    /// voxel grid leaves them) trace about twice as fast. Throws std::invalid_argument when
+    /// visible_out[i] = 1 if model column i is visible, 0 if occluded, not finite or beyond
+    /// max_occlusion_coordinate, with the points of clusters[excluded_cluster] left out
+    /// (no_cluster: none). Parallel over blocks of rays; the same answer on any thread count.
+    /// Model points in spatial order (e.g. as a voxel grid leaves them) trace about twice as
+    /// fast. Throws std::invalid_argument when
     /// visible_out.size() != model.cols() or excluded_cluster is neither a cluster nor no_cluster.
     void visible(const Points& model, std::uint32_t excluded_cluster, std::span<std::uint8_t> visible_out) const;
 

@@ -52,8 +52,14 @@ struct SensorModel {
     std::uint64_t seed = 1;
 };
 
+/// Largest |x|, |y| or |z| (metres) of the sensor position and of mesh vertices. Embree aborts
+/// on a ray from beyond ~1.8e18 m, and float geometry is far too coarse long before (a ulp is
+/// 6 cm at 1e6 m), so positions are refused well inside both.
+inline constexpr float max_scan_coordinate = 1e6f;
+
 /// Throws std::invalid_argument naming the field ("step_deg must be > 0") when a value is not
-/// finite, out of range, or the sweep would exceed 20 million rays.
+/// finite, out of range (the position beyond max_scan_coordinate), or the sweep would exceed 20
+/// million rays.
 void validate(const SensorModel& sensor);
 
 /// One object of the world. The mesh is already in the world frame; label 0 means background.
@@ -76,8 +82,8 @@ struct RayHit {
 class ScanWorld {
 public:
     /// with_floor adds the plane z = 0 (a square 2 km wide) with label 0. Throws
-    /// std::invalid_argument for a non-finite vertex or a triangle index outside its mesh;
-    /// meshes without triangles are allowed and never hit.
+    /// std::invalid_argument for a non-finite vertex, one beyond max_scan_coordinate, or a
+    /// triangle index outside its mesh; meshes without triangles are allowed and never hit.
     explicit ScanWorld(std::span<const LabeledMesh> objects, bool with_floor = true);
     ~ScanWorld();
     ScanWorld(ScanWorld&&) noexcept;
@@ -85,7 +91,7 @@ public:
 
     /// The exact first hit of one ray (no noise) between min_range and max_range, or nothing.
     /// The direction need not be unit length. Throws std::invalid_argument for a zero or
-    /// non-finite direction or origin.
+    /// non-finite direction or origin, or an origin beyond max_scan_coordinate.
     std::optional<RayHit> first_hit(const Eigen::Vector3f& origin,
                                     const Eigen::Vector3f& direction, float min_range = 0,
                                     float max_range = 1e30f) const;
