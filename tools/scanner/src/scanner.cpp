@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -69,6 +70,21 @@ void check_embree(RTCDevice device, const char* what) {
                              std::to_string(int(error)) + ")");
 }
 
+// VPOD_EMBREE_CONFIG, when set, is Embree's device configuration ("isa=avx2"): CI runs the
+// tests on each of Embree's code paths whatever the machine's CPU.
+RTCDevice new_embree_device() {
+    const char* config = std::getenv("VPOD_EMBREE_CONFIG");
+    const RTCDevice device = rtcNewDevice(config);
+    if (!device)
+        throw std::runtime_error(std::string("Embree failed to create a device") +
+                                 (config ? std::string(" (VPOD_EMBREE_CONFIG=") + config + ")" : ""));
+    return device;
+}
+
+bool within_bounds(const Eigen::Vector3f& p) {
+    return p.cwiseAbs().maxCoeff() <= max_scan_coordinate;
+}
+
 void fill_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin,
                const Eigen::Vector3f& direction, float far) {
     RTCRay16& ray = packet.ray;
@@ -88,10 +104,18 @@ void fill_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin,
     packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
 }
 
+// A lane past the end of the scan line: a finite ray that every Embree path skips. The valid
+// mask alone is not enough: without native 16-wide kernels (AVX2, SSE) Embree splits the packet
+// and keeps every lane with tnear <= tfar, and its assertions abort on a lane of garbage.
+void mask_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin) {
+    fill_lane(packet, lane, origin, Eigen::Vector3f::UnitX(), -1);
+}
+
 }  // namespace
 
 void validate(const SensorModel& s) {
     require(s.position.allFinite(), "position", "must be finite");
+    require(within_bounds(s.position), "position", "must lie within +-1e6 m on each axis");
     const std::array<std::pair<float, const char*>, 15> values{{
         {s.yaw_deg, "yaw_deg"},
         {s.fov_deg, "fov_deg"},
@@ -141,8 +165,7 @@ struct ScanWorld::Impl {
     std::size_t triangles = 0;
 
     Impl() {
-        device = rtcNewDevice(nullptr);
-        if (!device) throw std::runtime_error("Embree failed to create a device");
+        device = new_embree_device();
         scene = rtcNewScene(device);
         check_embree(device, "create a scene");
         rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
@@ -191,6 +214,8 @@ ScanWorld::ScanWorld(std::span<const LabeledMesh> objects, bool with_floor)
         const std::string which = "ScanWorld: object " + std::to_string(i);
         if (!mesh.vertices.allFinite())
             throw std::invalid_argument(which + ": a vertex is not finite");
+        if (mesh.vertex_count() > 0 && mesh.vertices.cwiseAbs().maxCoeff() > max_scan_coordinate)
+            throw std::invalid_argument(which + ": a vertex lies beyond +-1e6 m");
         if (mesh.triangle_count() == 0) continue;
         if (mesh.triangles.maxCoeff() >= mesh.vertex_count())
             throw std::invalid_argument(which + ": a triangle index is outside the vertex list");
@@ -221,6 +246,8 @@ std::optional<RayHit> ScanWorld::first_hit(const Eigen::Vector3f& origin,
     if (!origin.allFinite() || !direction.allFinite() || direction.squaredNorm() == 0)
         throw std::invalid_argument("ScanWorld::first_hit: origin and direction must be finite "
                                     "and the direction non-zero");
+    if (!within_bounds(origin))
+        throw std::invalid_argument("ScanWorld::first_hit: the origin lies beyond +-1e6 m");
     if (!(min_range >= 0) || !(max_range >= min_range))
         throw std::invalid_argument("ScanWorld::first_hit: need 0 <= min_range <= max_range");
     // Unit direction: Embree's t is then the range in metres.
@@ -362,6 +389,10 @@ std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                                         tilt.turned(jitter_tilt + sweep.cone * v), sweep.yaw),
                           s.max_range);
             }
+        }
+        for (int lane = lanes; lane < kPacket; ++lane) {
+            mask_lane(main_rays, lane, origin);
+            if (sweep.probe) mask_lane(probe_rays, lane, origin);
         }
         intersect(sweep.scene, context, valid, main_rays);
         if (sweep.probe) intersect(sweep.scene, context, valid, probe_rays);
