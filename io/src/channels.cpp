@@ -3,8 +3,12 @@
 #include "scalar_codec.hpp"
 #include "vpod/io/error.hpp"
 
+#include <algorithm>
 #include <bit>
+#include <charconv>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <cstring>
 #include <string>
 
@@ -21,7 +25,82 @@ void decode_scalars(const FieldInfo& field, const std::byte* first, std::size_t 
     });
 }
 
+// Float must keep a double coordinate to this, or its axis is recentred: from 2^14 m on,
+// neighbouring floats lie more than 1 mm apart.
+constexpr double kCoordinateTolerance = 0.0005;
+
+double float_rounding_error(double value) { return std::abs(value - static_cast<double>(static_cast<float>(value))); }
+
+/// Whether float keeps `value`: to within the tolerance, or exactly, as the shortest text of a
+/// float (how vpod, PCL and most tools write floats as text) that reads back as this double.
+bool float_keeps(double value) {
+    if (float_rounding_error(value) <= kCoordinateTolerance) return true;
+    char text[32];
+    const char* end = std::to_chars(text, text + sizeof text, static_cast<float>(value)).ptr;
+    double reread = 0;
+    std::from_chars(text, end, reread);
+    return reread == value;
+}
+
+std::string number_text(double value) {
+    std::string text;
+    append_number(text, value);
+    return text;
+}
+
+/// The whole metres to subtract from a double coordinate field so that float keeps every value
+/// to kCoordinateTolerance: zero when float already keeps them (see float_keeps). Throws
+/// IoError for values beyond float's range, or spread too far for any offset to help.
+double coordinate_offset(const FieldInfo& field, FieldSource source, std::size_t n, bool swap_bytes,
+                         const std::filesystem::path& file) {
+    if (field.kind != ScalarKind::Float || field.size != 8) return 0;
+    auto value_at = [&](std::size_t i) { return load_raw<double>(source.first + i * source.stride, swap_bytes); };
+    double low = std::numeric_limits<double>::infinity(), high = -low;
+    bool loses = false;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double value = value_at(i);
+        if (!std::isfinite(value)) continue;  // NaN is a missing point; infinity is refused later
+        if (std::abs(value) > std::numeric_limits<float>::max())
+            throw IoError(file, "point " + std::to_string(i) + ": double field '" + field.name + "' holds " +
+                                    number_text(value) + ", beyond float's range");
+        low = std::min(low, value);
+        high = std::max(high, value);
+        loses = loses || !float_keeps(value);
+    }
+    if (!loses) return 0;
+    const double offset = std::round(low / 2 + high / 2);
+    for (std::size_t i = 0; i < n; ++i)
+        if (const double value = value_at(i); std::isfinite(value) && float_rounding_error(value - offset) > kCoordinateTolerance)
+            throw IoError(file, "double field '" + field.name + "' spans " + number_text(low) + " to " + number_text(high) +
+                                    ": vpod holds coordinates as float, which loses millimetres over such a range even "
+                                    "recentred");
+    return offset;
+}
+
 }  // namespace
+
+void decode_fields(PointCloud& cloud, std::span<const FieldInfo> fields, std::span<const FieldTarget> targets,
+                   std::span<const FieldSource> sources, bool swap_bytes, const std::filesystem::path& file) {
+    const std::size_t n = cloud.size();
+    cloud.origin_offset.setZero();
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+        const Channel channel = targets[f].channel;
+        if (channel != Channel::X && channel != Channel::Y && channel != Channel::Z) {
+            decode_field(cloud, fields[f], targets[f], sources[f].first, sources[f].stride, swap_bytes);
+            continue;
+        }
+        const auto axis = static_cast<Eigen::Index>(channel) - static_cast<Eigen::Index>(Channel::X);
+        const double offset = coordinate_offset(fields[f], sources[f], n, swap_bytes, file);
+        if (offset == 0) {
+            decode_field(cloud, fields[f], targets[f], sources[f].first, sources[f].stride, swap_bytes);
+            continue;
+        }
+        cloud.origin_offset[axis] = offset;
+        float* out = cloud.points.data() + axis;
+        for (std::size_t i = 0; i < n; ++i)
+            out[3 * i] = static_cast<float>(load_raw<double>(sources[f].first + i * sources[f].stride, swap_bytes) - offset);
+    }
+}
 
 void allocate_channels(PointCloud& cloud, std::span<const FieldInfo> fields,
                        std::span<const FieldTarget> targets, std::size_t point_count) {
@@ -116,9 +195,19 @@ void encode_field(const PointCloud& cloud, const FieldInfo& field, FieldTarget t
     switch (target.channel) {
         case Channel::X:
         case Channel::Y:
-        case Channel::Z:
-            store(cloud.points.data() + (static_cast<std::size_t>(target.channel) - static_cast<std::size_t>(Channel::X)), 3);
+        case Channel::Z: {
+            const auto axis = static_cast<Eigen::Index>(target.channel) - static_cast<Eigen::Index>(Channel::X);
+            if (field.size != 8) {
+                store(cloud.points.data() + axis, 3);
+                break;
+            }
+            // A recentred cloud (fields() declares its coordinates double) gets its offset back.
+            for (std::size_t i = 0; i < n; ++i) {
+                const double value = double{cloud.points(axis, static_cast<Eigen::Index>(i))} + cloud.origin_offset[axis];
+                std::memcpy(first + i * stride, &value, sizeof value);
+            }
             break;
+        }
         case Channel::NormalX:
         case Channel::NormalY:
         case Channel::NormalZ:

@@ -26,6 +26,19 @@ void allocate_channels(PointCloud& cloud, std::span<const FieldInfo> fields,
 void decode_field(PointCloud& cloud, const FieldInfo& field, FieldTarget target, const std::byte* first,
                   std::size_t stride, bool swap_bytes);
 
+/// Where one field's values lie: the first point's at `first`, each next one `stride` bytes on.
+struct FieldSource {
+    const std::byte* first = nullptr;
+    std::size_t stride = 0;
+};
+
+/// Decodes every field of `cloud` (sized by allocate_channels) from its source. An axis of
+/// double coordinates that float would round by more than 0.5 mm is recentred instead: the whole
+/// metres subtracted go to cloud.origin_offset (and come off the viewpoint the caller sets
+/// afterwards). Throws IoError naming `file` when they span too far for even that.
+void decode_fields(PointCloud& cloud, std::span<const FieldInfo> fields, std::span<const FieldTarget> targets,
+                   std::span<const FieldSource> sources, bool swap_bytes, const std::filesystem::path& file);
+
 /// The targets of cloud.fields(), in that order.
 std::vector<FieldTarget> canonical_targets(const PointCloud& cloud);
 

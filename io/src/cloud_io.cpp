@@ -3,10 +3,12 @@
 #include "file_bytes.hpp"
 #include "formats.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/input_file.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -93,8 +95,8 @@ std::optional<CloudFormat> format_for_extension(const std::filesystem::path& pat
     return std::nullopt;
 }
 
-CloudFile read_cloud_file(const std::filesystem::path& path) {
-    const detail::MappedFile file(path);
+CloudFile read_cloud_file(const std::filesystem::path& path, const ReadOptions& options) {
+    const InputFile file(path);
     const std::span<const std::byte> bytes = file.bytes();
     if (bytes.empty()) throw IoError(path, "file is empty");
     const std::optional<Family> by_extension = family_from_extension(path);
@@ -104,15 +106,21 @@ CloudFile read_cloud_file(const std::filesystem::path& path) {
                                 std::string(family_name(*by_content)));
     const std::optional<Family> family = by_content ? by_content : by_extension;
     if (!family) throw IoError(path, "not a point cloud format vpod reads (PCD, PLY, XYZ text)");
-    switch (*family) {
-        case Family::Pcd: return parse_pcd(bytes, path);
-        case Family::Ply: return parse_ply(bytes, path);
-        case Family::Xyz: return parse_xyz(bytes, path);
+    try {
+        switch (*family) {
+            case Family::Pcd: return parse_pcd(bytes, path, options);
+            case Family::Ply: return parse_ply(bytes, path, options);
+            case Family::Xyz: return parse_xyz(bytes, path, options);
+        }
+    } catch (const std::bad_alloc&) {
+        throw IoError(path, "not enough memory to read its " + std::to_string(bytes.size()) + " bytes");
     }
     throw IoError(path, "unreachable format");
 }
 
-PointCloud read_cloud(const std::filesystem::path& path) { return read_cloud_file(path).cloud; }
+PointCloud read_cloud(const std::filesystem::path& path, const ReadOptions& options) {
+    return read_cloud_file(path, options).cloud;
+}
 
 std::string encode_cloud(const PointCloud& cloud, CloudFormat format) {
     switch (format) {

@@ -6,6 +6,7 @@
 #include "ply_format.hpp"
 #include "scalar_codec.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/input_file.hpp"
 
 #include <tiny_obj_loader.h>
 
@@ -14,6 +15,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -122,7 +124,26 @@ TriangleMesh read_ply_mesh(std::span<const std::byte> bytes, const std::filesyst
     return assemble(std::move(vertices), triangles, file);
 }
 
+/// tinyobjloader reads a coordinate it cannot parse ("nan", "inf", "1,5") as 0, so the vertex
+/// lines are checked first: every "v" line needs three finite numbers.
+void check_obj_vertices(std::string_view text, const std::filesystem::path& file) {
+    detail::LineScanner lines(text);
+    std::string_view line;
+    while (lines.next(line)) {
+        std::string_view rest = line;
+        if (detail::next_token(rest) != "v") continue;
+        for (const char* axis : {"x", "y", "z"}) {
+            const std::string_view token = detail::next_token(rest);
+            double value = 0;
+            if (!detail::parse_number(token, value) || !std::isfinite(value))
+                throw IoError(file, "OBJ line " + std::to_string(lines.line_number()) + ": vertex " + axis + " " +
+                                        (token.empty() ? std::string("is missing") : detail::quote(token) + " is not a finite number"));
+        }
+    }
+}
+
 TriangleMesh read_obj_mesh(std::span<const std::byte> bytes, const std::filesystem::path& file) {
+    check_obj_vertices(detail::as_text(bytes), file);
     // tinyobjloader's own triangulation reads vertex positions through unchecked indices for
     // polygons of more than four corners, so polygons arrive whole and are fanned here, after
     // their indices are checked.
@@ -158,11 +179,15 @@ TriangleMesh read_obj_mesh(std::span<const std::byte> bytes, const std::filesyst
 }  // namespace
 
 TriangleMesh read_mesh(const std::filesystem::path& path) {
-    const detail::MappedFile file(path);
-    const std::string_view text = detail::as_text(file.bytes());
-    if (has_ply_magic(text)) return read_ply_mesh(file.bytes(), path);
-    if (has_ply_extension(path)) throw IoError(path, "not a PLY file (the first line is not 'ply')");
-    return read_obj_mesh(file.bytes(), path);
+    const InputFile file(path);
+    const std::string_view text = file.text();
+    try {
+        if (has_ply_magic(text)) return read_ply_mesh(file.bytes(), path);
+        if (has_ply_extension(path)) throw IoError(path, "not a PLY file (the first line is not 'ply')");
+        return read_obj_mesh(file.bytes(), path);
+    } catch (const std::bad_alloc&) {
+        throw IoError(path, "not enough memory to read its " + std::to_string(text.size()) + " bytes");
+    }
 }
 
 void write_ply_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {

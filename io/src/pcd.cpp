@@ -90,7 +90,8 @@ public:
                 header_.points = parse_dimension(keyword, rest);
                 has_points = true;
             } else if (keyword == "VIEWPOINT") {
-                if (!parse_viewpoint(rest, header_.viewpoint)) fail("VIEWPOINT needs 7 numbers");
+                if (const std::string problem = parse_viewpoint(rest, header_.viewpoint); !problem.empty())
+                    fail("VIEWPOINT " + problem);
             } else if (keyword == "DATA") {
                 const std::string_view mode = next_token(rest);
                 if (mode == "ascii") header_.data = PcdData::Ascii;
@@ -235,9 +236,13 @@ void read_ascii_rows(std::string_view body, const PcdHeader& header, std::size_t
 
 namespace vpod {
 
-CloudFile parse_pcd(std::span<const std::byte> bytes, const std::filesystem::path& file) {
+CloudFile parse_pcd(std::span<const std::byte> bytes, const std::filesystem::path& file,
+                    const ReadOptions& options) {
     using namespace detail;
     const PcdHeader header = HeaderParser(as_text(bytes), file).parse();
+    if (header.points > options.max_points)
+        throw IoError(file, "PCD claims " + std::to_string(header.points) + " points, more than the limit of " +
+                                std::to_string(options.max_points));
     std::uint64_t point_step = 0;
     for (const FieldInfo& field : header.fields) point_step += std::uint64_t{field.size} * field.count;
     if (point_step > kMaxPointBytes)
@@ -303,18 +308,19 @@ CloudFile parse_pcd(std::span<const std::byte> bytes, const std::filesystem::pat
     PointCloud& cloud = result.cloud;
     const auto n = static_cast<std::size_t>(header.points);
     allocate_channels(cloud, header.fields, targets, n);
+    std::vector<FieldSource> sources;
     std::size_t offset = 0;
-    for (std::size_t f = 0; f < header.fields.size(); ++f) {
-        const FieldInfo& field = header.fields[f];
+    for (const FieldInfo& field : header.fields) {
         const std::size_t field_bytes = std::size_t{field.size} * field.count;
-        if (field_major) decode_field(cloud, field, targets[f], rows + n * offset, field_bytes, false);
-        else decode_field(cloud, field, targets[f], rows + offset, point_step, false);
+        sources.push_back(field_major ? FieldSource{rows + n * offset, field_bytes} : FieldSource{rows + offset, point_step});
         offset += field_bytes;
     }
+    decode_fields(cloud, header.fields, targets, sources, false, file);
     check_coordinates(cloud, file);
     cloud.width = static_cast<std::uint32_t>(header.width);
     cloud.height = static_cast<std::uint32_t>(header.height);
     cloud.viewpoint = header.viewpoint;
+    cloud.viewpoint.origin -= cloud.origin_offset;
     return result;
 }
 
@@ -345,7 +351,7 @@ std::string encode_pcd(const PointCloud& cloud, CloudFormat format) {
     out += "\nHEIGHT ";
     out += std::to_string(cloud.height);
     out += "\nVIEWPOINT";
-    append_viewpoint(out, cloud.viewpoint);
+    append_viewpoint(out, cloud.viewpoint, cloud.origin_offset);
     out += "\nPOINTS ";
     out += std::to_string(n);
     out += "\nDATA ";

@@ -431,8 +431,9 @@ void apply_vpod_comments(const PlyHeader& header, PointCloud& cloud, const std::
         if (next_token(rest) != "vpod") continue;
         const std::string_view topic = next_token(rest);
         if (topic == "viewpoint") {
-            if (!parse_viewpoint(rest, cloud.viewpoint))
-                throw IoError(file, "PLY comment 'vpod viewpoint' needs 7 numbers: " + quote(comment));
+            if (const std::string problem = parse_viewpoint(rest, cloud.viewpoint); !problem.empty())
+                throw IoError(file, "PLY comment 'vpod viewpoint': " + problem);
+            cloud.viewpoint.origin -= cloud.origin_offset;
         } else if (topic == "organized") {
             std::uint32_t width = 0, height = 0;
             if (!parse_number(next_token(rest), width) || !parse_number(next_token(rest), height))
@@ -457,9 +458,11 @@ struct OutputProperty {
 };
 
 std::vector<OutputProperty> output_properties(const PointCloud& cloud) {
-    std::vector<OutputProperty> out = {{"x", ScalarKind::Float, 4, {Channel::X}},
-                                       {"y", ScalarKind::Float, 4, {Channel::Y}},
-                                       {"z", ScalarKind::Float, 4, {Channel::Z}}};
+    // A recentred cloud's coordinates are written as double, its offset added back.
+    const std::uint8_t coordinate_size = cloud.origin_offset.isZero() ? 4 : 8;
+    std::vector<OutputProperty> out = {{"x", ScalarKind::Float, coordinate_size, {Channel::X}},
+                                       {"y", ScalarKind::Float, coordinate_size, {Channel::Y}},
+                                       {"z", ScalarKind::Float, coordinate_size, {Channel::Z}}};
     if (cloud.has_normals())
         out.insert(out.end(), {{"nx", ScalarKind::Float, 4, {Channel::NormalX}},
                                {"ny", ScalarKind::Float, 4, {Channel::NormalY}},
@@ -496,7 +499,7 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
     std::string out = "ply\nformat ";
     out += format == CloudFormat::PlyAscii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
     out += "comment written by vpod\ncomment vpod viewpoint";
-    append_viewpoint(out, cloud.viewpoint);
+    append_viewpoint(out, cloud.viewpoint, cloud.origin_offset);
     out += '\n';
     if (cloud.height > 1)
         out += "comment vpod organized " + std::to_string(cloud.width) + " " + std::to_string(cloud.height) +
@@ -537,12 +540,16 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
 
 namespace vpod {
 
-CloudFile parse_ply(std::span<const std::byte> bytes, const std::filesystem::path& file) {
+CloudFile parse_ply(std::span<const std::byte> bytes, const std::filesystem::path& file,
+                    const ReadOptions& options) {
     using namespace detail;
     const PlyHeader header = parse_ply_header(bytes, file);
     const std::optional<std::size_t> vertex_index = header.find("vertex");
     if (!vertex_index) throw IoError(file, "PLY file has no vertex element");
     const PlyElement& vertex = header.elements[*vertex_index];
+    if (vertex.count > options.max_points)
+        throw IoError(file, "PLY claims " + std::to_string(vertex.count) + " vertices, more than the limit of " +
+                                std::to_string(options.max_points) + " points");
     const VertexLayout layout = vertex_layout(vertex, file);
 
     // Elements after the vertices are not read: the cloud needs nothing from them.
@@ -561,9 +568,9 @@ CloudFile parse_ply(std::span<const std::byte> bytes, const std::filesystem::pat
         auto field_start = [&](std::size_t field) {
             return rows.first + rows.offsets[layout.property_of_field[field]];
         };
-        for (std::size_t f = 0; f < layout.fields.size(); ++f)
-            decode_field(cloud, layout.fields[f], layout.targets[f], field_start(f), rows.stride,
-                         rows.swap_bytes);
+        std::vector<FieldSource> sources;
+        for (std::size_t f = 0; f < layout.fields.size(); ++f) sources.push_back({field_start(f), rows.stride});
+        decode_fields(cloud, layout.fields, layout.targets, sources, rows.swap_bytes, file);
         if (layout.red) {
             cloud.rgba.resize(n);
             cloud.rgba_has_alpha = layout.alpha.has_value();

@@ -33,6 +33,7 @@ std::string PointCloud::inconsistency() const {
          {check(static_cast<std::size_t>(normals.cols()), "normals"), check(curvature.size(), "curvature"),
           check(rgba.size(), "rgba"), check(intensity.size(), "intensity"), check(label.size(), "label")})
         if (!problem.empty()) return problem;
+    if (!origin_offset.allFinite()) return "origin_offset is not finite";
     for (const ExtraField& extra : extra_fields) {
         const std::size_t point_bytes = std::size_t{extra.info.size} * extra.info.count;
         if (point_bytes == 0 || extra.values.size() != n * point_bytes)
@@ -43,7 +44,10 @@ std::string PointCloud::inconsistency() const {
 }
 
 std::vector<FieldInfo> PointCloud::fields() const {
-    std::vector<FieldInfo> out = {{"x"}, {"y"}, {"z"}};
+    const std::uint8_t coordinate_size = origin_offset.isZero() ? 4 : 8;
+    std::vector<FieldInfo> out = {{"x", ScalarKind::Float, coordinate_size, 1},
+                                  {"y", ScalarKind::Float, coordinate_size, 1},
+                                  {"z", ScalarKind::Float, coordinate_size, 1}};
     if (has_normals()) out.insert(out.end(), {{"normal_x"}, {"normal_y"}, {"normal_z"}});
     if (has_curvature()) out.push_back({"curvature"});
     if (has_rgba()) out.push_back({rgba_has_alpha ? "rgba" : "rgb", ScalarKind::Unsigned, 4, 1});

@@ -5,6 +5,7 @@
 #include "vpod/io/point_cloud.hpp"
 
 #include <bit>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -112,9 +113,10 @@ inline void append_ascii_rows(std::string& out, const std::byte* rows, std::size
     }
 }
 
-/// Appends " tx ty tz qw qx qy qz", shortest round-trip text (PCD VIEWPOINT, PLY comment).
-inline void append_viewpoint(std::string& out, const Viewpoint& viewpoint) {
-    const Eigen::Vector3d& t = viewpoint.origin;
+/// Appends " tx ty tz qw qx qy qz", shortest round-trip text (PCD VIEWPOINT, PLY comment), for
+/// the file's frame: `origin_offset` (PointCloud's) is added back to the origin.
+inline void append_viewpoint(std::string& out, const Viewpoint& viewpoint, const Eigen::Vector3d& origin_offset) {
+    const Eigen::Vector3d t = viewpoint.origin + origin_offset;
     const Eigen::Quaterniond& q = viewpoint.orientation;
     for (double value : {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()}) {
         out += ' ';
@@ -122,14 +124,23 @@ inline void append_viewpoint(std::string& out, const Viewpoint& viewpoint) {
     }
 }
 
-/// Reads "tx ty tz qw qx qy qz" from the front of `rest`; false unless all seven are numbers.
-inline bool parse_viewpoint(std::string_view& rest, Viewpoint& viewpoint) {
+/// Reads "tx ty tz qw qx qy qz" from the front of `rest`. Empty on success; otherwise what is
+/// wrong, naming the value: fewer than seven numbers, one that is not finite, a zero quaternion.
+inline std::string parse_viewpoint(std::string_view& rest, Viewpoint& viewpoint) {
+    constexpr const char* kNames[7] = {"origin x", "origin y", "origin z", "orientation w",
+                                       "orientation x", "orientation y", "orientation z"};
     double v[7];
-    for (double& value : v)
-        if (!parse_number(next_token(rest), value)) return false;
+    for (int i = 0; i < 7; ++i) {
+        const std::string_view token = next_token(rest);
+        if (!parse_number(token, v[i]))
+            return "needs 7 numbers (tx ty tz qw qx qy qz); its " + std::string(kNames[i]) + " is " + quote(token);
+        if (!std::isfinite(v[i])) return std::string(kNames[i]) + " is not finite: " + quote(token);
+    }
+    const Eigen::Quaterniond orientation(v[3], v[4], v[5], v[6]);
+    if (orientation.squaredNorm() == 0) return "orientation is the zero quaternion, which is no rotation";
     viewpoint.origin = {v[0], v[1], v[2]};
-    viewpoint.orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
-    return true;
+    viewpoint.orientation = orientation;
+    return {};
 }
 
 }  // namespace vpod::detail

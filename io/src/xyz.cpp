@@ -19,8 +19,11 @@ namespace vpod::detail {
 namespace {
 
 constexpr std::string_view kSeparators = " \t\r,;";
-// Every column is stored as one 4-byte value while parsing: float, or uint32 for labels.
+// Every column is stored as one 4-byte value while parsing: float, or uint32 for labels. x y z
+// are parsed as double besides, so that coordinates too large for float can be recentred.
 constexpr std::size_t kValueSize = 4;
+// As many as a PCD may declare; a longer line is refused before its tokens are all stored.
+constexpr std::size_t kMaxColumns = 4096;
 
 struct Column {
     FieldInfo info;
@@ -142,11 +145,12 @@ std::string encode_xyz(const PointCloud& cloud) {
     out.reserve(cloud.size() * 30);
     for (Eigen::Index i = 0; i < cloud.points.cols(); ++i) {
         if (cloud.points.col(i).hasNaN()) continue;
-        append_number(out, cloud.points(0, i));
-        out += ' ';
-        append_number(out, cloud.points(1, i));
-        out += ' ';
-        append_number(out, cloud.points(2, i));
+        for (Eigen::Index axis = 0; axis < 3; ++axis) {
+            if (axis > 0) out += ' ';
+            // A recentred cloud gets its offset back, in double.
+            if (cloud.origin_offset.isZero()) append_number(out, cloud.points(axis, i));
+            else append_number(out, double{cloud.points(axis, i)} + cloud.origin_offset[axis]);
+        }
         out += '\n';
     }
     return out;
@@ -156,12 +160,14 @@ std::string encode_xyz(const PointCloud& cloud) {
 
 namespace vpod {
 
-CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::path& file) {
+CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::path& file,
+                    const ReadOptions& options) {
     using namespace detail;
     LineScanner lines(as_text(bytes));
     std::vector<Column> columns;
     std::vector<std::string_view> tokens;
     std::vector<std::byte> rows;
+    std::vector<double> coordinates;  // x y z of each point
     std::size_t point_count = 0;
     std::string_view line;
     while (lines.next(line)) {
@@ -169,8 +175,12 @@ CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::pat
         tokens.clear();
         std::string_view rest = line;
         for (std::string_view token = next_token(rest, kSeparators); !token.empty();
-             token = next_token(rest, kSeparators))
+             token = next_token(rest, kSeparators)) {
+            if (tokens.size() == kMaxColumns)
+                throw IoError(file, "XYZ line " + std::to_string(lines.line_number()) + " has more than " +
+                                        std::to_string(kMaxColumns) + " columns");
             tokens.push_back(token);
+        }
         const std::string where = "XYZ line " + std::to_string(lines.line_number());
         if (columns.empty()) {
             if (!std::all_of(tokens.begin(), tokens.end(), is_number)) {
@@ -185,12 +195,22 @@ CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::pat
         if (tokens.size() != columns.size())
             throw IoError(file, where + " has " + std::to_string(tokens.size()) + " columns, not " +
                                     std::to_string(columns.size()));
+        if (point_count == options.max_points)
+            throw IoError(file, where + ": more than the limit of " + std::to_string(options.max_points) + " points");
         const std::size_t row_start = rows.size();
         rows.resize(row_start + columns.size() * kValueSize);
+        const std::size_t coordinate_start = coordinates.size();
+        coordinates.resize(coordinate_start + 3);
         for (std::size_t c = 0; c < columns.size(); ++c) {
             const FieldInfo& info = columns[c].info;
             std::byte* out = rows.data() + row_start + c * kValueSize;
-            if (!parse_element(tokens[c], info.kind, info.size, out))
+            const Channel channel = columns[c].target.channel;
+            const bool parsed =
+                channel == Channel::X || channel == Channel::Y || channel == Channel::Z
+                    ? parse_number(tokens[c], coordinates[coordinate_start + static_cast<std::size_t>(channel) -
+                                                          static_cast<std::size_t>(Channel::X)])
+                    : parse_element(tokens[c], info.kind, info.size, out);
+            if (!parsed)
                 throw IoError(file, where + ": " + quote(tokens[c]) + " is not a valid value for column '" +
                                         info.name + "'");
             if (columns[c].colour_shift) {
@@ -215,10 +235,22 @@ CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::pat
     PointCloud& cloud = result.cloud;
     allocate_channels(cloud, result.fields, targets, point_count);
     const std::size_t stride = columns.size() * kValueSize;
+    std::vector<FieldInfo> decoded = result.fields;
+    std::vector<FieldSource> sources;
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+        const Channel channel = columns[c].target.channel;
+        if (channel != Channel::X && channel != Channel::Y && channel != Channel::Z) {
+            sources.push_back({rows.data() + c * kValueSize, stride});
+            continue;
+        }
+        decoded[c].size = 8;
+        const auto axis = static_cast<std::size_t>(channel) - static_cast<std::size_t>(Channel::X);
+        sources.push_back({reinterpret_cast<const std::byte*>(coordinates.data() + axis), 3 * sizeof(double)});
+    }
+    if (point_count > 0) decode_fields(cloud, decoded, targets, sources, false, file);
     bool has_colour = false;
     for (std::size_t c = 0; c < columns.size() && point_count > 0; ++c) {
         const std::byte* first = rows.data() + c * kValueSize;
-        decode_field(cloud, columns[c].info, columns[c].target, first, stride, false);
         if (!columns[c].colour_shift) continue;
         if (!has_colour) cloud.rgba.assign(point_count, 0xff000000u);
         has_colour = true;

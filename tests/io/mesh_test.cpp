@@ -190,6 +190,18 @@ TEST_F(MeshIo, RefusesMeshesWithoutTriangles) {
                    "at least 3");
 }
 
+// tinyobjloader reads "nan" (or any coordinate it cannot parse) as 0.
+TEST_F(MeshIo, RefusesObjVerticesThatAreNotFiniteNumbers) {
+    const std::string rest = "v 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    expect_refused(write("nan.obj", "v nan 0 0\n" + rest), "OBJ line 1: vertex x 'nan' is not a finite number");
+    expect_refused(write("inf.obj", "# a box\nv 0 0 0\n  v 0 -inf 0\nv 0 1 0\nf 1 2 3\n"),
+                   "OBJ line 3: vertex y '-inf' is not a finite number");
+    expect_refused(write("comma.obj", "v 0 0 0,5\n" + rest), "vertex z '0,5' is not a finite number");
+    expect_refused(write("short.obj", "v 0 0\n" + rest), "OBJ line 1: vertex z is missing");
+    // Texture and normal lines are not vertices.
+    EXPECT_EQ(read_mesh(write("ok.obj", "vt 0.5 nan\nvn 0 0 1\nv 0 0 0\n" + rest)).vertex_count(), 3u);
+}
+
 TEST_F(MeshIo, RefusesBrokenFiles) {
     expect_refused(dir_ / "absent.obj", "cannot open");
     expect_refused(write("text.ply", "v 0 0 0\n"), "not a PLY file");

@@ -20,7 +20,12 @@ const std::filesystem::path kName = "sample.pcd";
 
 using test::bytes_of;
 
-CloudFile parse(const std::string& text) { return parse_pcd(bytes_of(text), kName); }
+CloudFile parse(const std::string& text, const ReadOptions& options = {}) {
+    return parse_pcd(bytes_of(text), kName, options);
+}
+
+/// No point limit: what the checks against the file's size alone refuse.
+const ReadOptions kNoPointLimit{std::numeric_limits<std::size_t>::max()};
 
 /// An organized 4 x 3 cloud using every channel, NaN points and extra fields of several types.
 PointCloud every_channel_cloud() {
@@ -153,9 +158,9 @@ TEST(PcdRead, DefaultsMissingHeightAndPointsAsPclDoes) {
 }
 
 // Every malformed input is refused with an IoError that names the file.
-void expect_refused(const std::string& text, const std::string& problem) {
+void expect_refused(const std::string& text, const std::string& problem, const ReadOptions& options = {}) {
     try {
-        parse(text);
+        parse(text, options);
         ADD_FAILURE() << "accepted: " << problem;
     } catch (const IoError& error) {
         EXPECT_EQ(error.file(), kName);
@@ -216,16 +221,16 @@ TEST(PcdBadInput, RefusesCorruptCompressedPayloads) {
 }
 
 TEST(PcdBadInput, RefusesAbsurdHeadersWithoutAllocatingForThem) {
-    expect_refused(binary_file(0, 0).replace(kXyzHeader.size(), 7, "WIDTH 4000000000") , "POINTS");
+    expect_refused(binary_file(0, 0).replace(kXyzHeader.size(), 7, "WIDTH 4000000000") , "POINTS", kNoPointLimit);
     expect_refused(kXyzHeader + "WIDTH 1000000000000\nDATA binary\n", "WIDTH");
     expect_refused(kXyzHeader + "WIDTH 4000000000\nHEIGHT 1\nPOINTS 4000000000\nDATA binary\n" + std::string(64, '\0'),
-                   "truncated");
-    expect_refused(kXyzHeader + "WIDTH 4000000000\nPOINTS 4000000000\nDATA ascii\n1 2 3\n", "truncated");
+                   "truncated", kNoPointLimit);
+    expect_refused(kXyzHeader + "WIDTH 4000000000\nPOINTS 4000000000\nDATA ascii\n1 2 3\n", "truncated", kNoPointLimit);
     // 36 claimed bytes per 8 compressed is fine; 4 GiB from a 16-byte payload is not.
     std::string inflated = kXyzHeader + "WIDTH 357913941\nPOINTS 357913941\nDATA binary_compressed\n";
     const std::uint32_t sizes[2] = {16, 357913941u * 12u};
     inflated.append(reinterpret_cast<const char*>(sizes), 8).append(16, '\0');
-    expect_refused(inflated, "impossible");
+    expect_refused(inflated, "impossible", kNoPointLimit);
 
     std::string many_fields = "FIELDS";
     for (int i = 0; i < 1000000; ++i) many_fields += " f";

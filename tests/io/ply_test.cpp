@@ -20,7 +20,12 @@ const std::filesystem::path kName = "sample.ply";
 
 using test::bytes_of;
 
-CloudFile parse(const std::string& text) { return parse_ply(bytes_of(text), kName); }
+CloudFile parse(const std::string& text, const ReadOptions& options = {}) {
+    return parse_ply(bytes_of(text), kName, options);
+}
+
+/// No point limit: what the checks against the file's size alone refuse.
+const ReadOptions kNoPointLimit{std::numeric_limits<std::size_t>::max()};
 
 template <class T>
 void append_little_endian(std::string& out, T value) {
@@ -317,9 +322,9 @@ TEST(PlyRead, ReadsPclStyleNamesAndSizedTypeAliases) {
     EXPECT_EQ(read.cloud.extra_fields[0].info.name, "red");
 }
 
-void expect_refused(const std::string& file, const std::string& problem) {
+void expect_refused(const std::string& file, const std::string& problem, const ReadOptions& options = {}) {
     try {
-        parse(file);
+        parse(file, options);
         ADD_FAILURE() << "accepted; expected an error about '" << problem << "'";
     } catch (const IoError& error) {
         const std::string what = error.what();
@@ -372,11 +377,11 @@ TEST(PlyBadInput, RefusesCountsTheFileCannotHoldWithoutAllocatingForThem) {
     expect_refused(
         "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000000\nproperty float x\n"
         "property float y\nproperty float z\nend_header\n0123456789ab",
-        "truncated");
+        "truncated", kNoPointLimit);
     expect_refused(
         "ply\nformat ascii 1.0\nelement vertex 18446744073709551615\nproperty float x\n"
         "property float y\nproperty float z\nend_header\n1 2 3\n",
-        "truncated");
+        "truncated", kNoPointLimit);
     std::string huge_list =
         "ply\nformat binary_little_endian 1.0\nelement face 1\n"
         "property list uint int vertex_indices\nelement vertex 0\nproperty float x\n"

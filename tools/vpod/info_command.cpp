@@ -49,7 +49,10 @@ nlohmann::json info_json(const std::string& file, const CloudFile& loaded, const
                           {"type", std::string(1, static_cast<char>(field.kind))},
                           {"size", field.size},
                           {"count", field.count}});
-    const Viewpoint& vp = cloud.viewpoint;
+    // Positions are reported in the file's frame: a recentred cloud gets its offset back.
+    const Eigen::Vector3d& offset = cloud.origin_offset;
+    const Eigen::Vector3d origin = cloud.viewpoint.origin + offset;
+    const Eigen::Quaterniond& q = cloud.viewpoint.orientation;
     nlohmann::json out = {
         {"file", file},
         {"format", format_name(loaded.format)},
@@ -60,13 +63,15 @@ nlohmann::json info_json(const std::string& file, const CloudFile& loaded, const
         {"points", cloud.size()},
         {"nan_points", cloud.invalid_point_count()},
         {"viewpoint",
-         {{"origin", {vp.origin.x(), vp.origin.y(), vp.origin.z()}},
-          {"orientation_wxyz", {vp.orientation.w(), vp.orientation.x(), vp.orientation.y(), vp.orientation.z()}}}},
+         {{"origin", {origin.x(), origin.y(), origin.z()}}, {"orientation_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
+        {"origin_offset", {offset.x(), offset.y(), offset.z()}},
     };
-    if (bounds.empty()) out["bbox"] = nullptr;
-    else
-        out["bbox"] = {{"min", {bounds.min.x(), bounds.min.y(), bounds.min.z()}},
-                       {"max", {bounds.max.x(), bounds.max.y(), bounds.max.z()}}};
+    if (bounds.empty()) {
+        out["bbox"] = nullptr;
+    } else {
+        const Eigen::Vector3d min = bounds.min.cast<double>() + offset, max = bounds.max.cast<double>() + offset;
+        out["bbox"] = {{"min", {min.x(), min.y(), min.z()}}, {"max", {max.x(), max.y(), max.z()}}};
+    }
     return out;
 }
 
@@ -79,15 +84,21 @@ void print_text(const std::string& file, const CloudFile& loaded, const Bounds& 
     std::cout << "\nshape:      " << cloud.width << " x " << cloud.height
               << (cloud.is_organized() ? " (organized)" : " (unorganized)") << "\n"
               << "points:     " << cloud.size() << " (" << cloud.invalid_point_count() << " NaN)\n";
-    const Eigen::IOFormat row(Eigen::StreamPrecision, Eigen::DontAlignCols, " ", " ", "", "", "(", ")");
+    const Eigen::Vector3d& offset = cloud.origin_offset;
+    // Millimetres of a recentred cloud's large coordinates need more than the stream's 6 digits.
+    const Eigen::IOFormat row(offset.isZero() ? Eigen::StreamPrecision : 12, Eigen::DontAlignCols, " ", " ", "", "",
+                              "(", ")");
     if (bounds.empty()) std::cout << "bbox:       none (no valid point)\n";
     else
-        std::cout << "bbox:       " << bounds.min.transpose().format(row) << " to "
-                  << bounds.max.transpose().format(row) << "\n";
+        std::cout << "bbox:       " << (bounds.min.cast<double>() + offset).transpose().format(row) << " to "
+                  << (bounds.max.cast<double>() + offset).transpose().format(row) << "\n";
     const Viewpoint& vp = cloud.viewpoint;
-    std::cout << "viewpoint:  origin " << vp.origin.transpose().format(row) << ", orientation (w x y z) ("
+    std::cout << "viewpoint:  origin " << (vp.origin + offset).transpose().format(row) << ", orientation (w x y z) ("
               << vp.orientation.w() << " " << vp.orientation.x() << " " << vp.orientation.y() << " "
               << vp.orientation.z() << ")\n";
+    if (!offset.isZero())
+        std::cout << "recentred:  by " << offset.transpose().format(row)
+                  << " m (double coordinates, held relative to it so that float keeps 1 mm)\n";
 }
 
 }  // namespace
@@ -101,7 +112,10 @@ void add_info_command(CLI::App& app) {
     command->callback([options] {
         const CloudFile loaded = read_cloud_file(options->file);
         const Bounds bounds = bounds_of_valid_points(loaded.cloud);
-        if (options->json) std::cout << info_json(options->file, loaded, bounds).dump(2) << "\n";
+        // A file name need not be UTF-8: replace what JSON cannot hold rather than fail.
+        if (options->json)
+            std::cout << info_json(options->file, loaded, bounds).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+                      << "\n";
         else print_text(options->file, loaded, bounds);
     });
 }

@@ -40,6 +40,10 @@ struct ExtraField {
 ///
 /// A point whose x, y or z is NaN is invalid (no return): organized clouds keep such points so
 /// that index = row * width + column stays true. Readers refuse infinite coordinates.
+///
+/// Double coordinates far from the origin (UTM eastings and northings) would lose millimetres
+/// as float, so readers recentre them: a point's coordinates in the file are points + origin_offset,
+/// the viewpoint's are viewpoint.origin + origin_offset, and writers add the offset back.
 struct PointCloud {
     Eigen::Matrix3Xf points;
     Eigen::Matrix3Xf normals;               ///< optional: normal_x normal_y normal_z
@@ -52,7 +56,9 @@ struct PointCloud {
 
     std::uint32_t width = 0;   ///< columns; equals size() for an unorganized cloud
     std::uint32_t height = 1;  ///< rows; 1 for an unorganized cloud
-    Viewpoint viewpoint;
+    Viewpoint viewpoint;                    ///< in the cloud's (recentred) frame
+    /// Whole metres a reader subtracted from the file's coordinates; zero unless it recentred.
+    Eigen::Vector3d origin_offset = Eigen::Vector3d::Zero();
 
     std::size_t size() const noexcept { return static_cast<std::size_t>(points.cols()); }
     bool empty() const noexcept { return points.cols() == 0; }
@@ -74,7 +80,8 @@ struct PointCloud {
     std::string inconsistency() const;
 
     /// The fields this cloud writes, in vpod's canonical order and types:
-    /// x y z [normal_x normal_y normal_z] [curvature] [rgb|rgba] [intensity] [label] [extras].
+    /// x y z [normal_x normal_y normal_z] [curvature] [rgb|rgba] [intensity] [label] [extras];
+    /// x y z are float, or double for a recentred cloud (so that the offset can be added back).
     std::vector<FieldInfo> fields() const;
 };
 
