@@ -2,14 +2,14 @@
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/input_file.hpp"
 
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
+#include <new>
 #include <stdexcept>
 #include <string_view>
 #include <type_traits>
@@ -342,6 +342,16 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     const auto per_voxel = meta.get<std::uint32_t>();
     if (has_voxel > 1) meta.fail("bad voxel-grid flag");
     db.config.voxel_grid = has_voxel ? std::optional<VoxelGridParams>(VoxelGridParams{leaf, per_voxel}) : std::nullopt;
+    // The detector uses these as they are: a forged value would fail every scan, not this file.
+    const PartialModelParams& partial = db.config.partial;
+    if (!(partial.step_m > 0)) meta.fail("cut step " + std::to_string(partial.step_m) + " m is not > 0");
+    if (!(partial.min_extent_m >= 0 && partial.min_extent_m <= partial.max_extent_m))
+        meta.fail("extents " + std::to_string(partial.min_extent_m) + " to " + std::to_string(partial.max_extent_m) +
+                  " m are not 0 <= min <= max");
+    if (!(db.config.normal_radius_m > 0))
+        meta.fail("normal radius " + std::to_string(db.config.normal_radius_m) + " m is not > 0");
+    if (db.config.min_points < 2) meta.fail("min points " + std::to_string(db.config.min_points) + " is not >= 2");
+    if (has_voxel && !(leaf > 0)) meta.fail("voxel leaf size " + std::to_string(leaf) + " m is not > 0");
     db.classes.resize(meta.get_count(4));
     for (std::string& c : db.classes) c = meta.get_string();
     const std::size_t full_count = meta.get_count(4);
@@ -431,11 +441,12 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
 }
 
 ModelDatabase load_database(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path, "cannot open");
-    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    if (in.bad()) throw IoError(path, "read error");
-    return decode_database(as_bytes(bytes), path);
+    const InputFile file(path);
+    try {
+        return decode_database(file.bytes(), path);
+    } catch (const std::bad_alloc&) {
+        throw IoError(path, "not enough memory to load its " + std::to_string(file.bytes().size()) + " bytes");
+    }
 }
 
 HistogramMatrixView vfh_in_place(std::span<const std::byte> image, const std::filesystem::path& name) {

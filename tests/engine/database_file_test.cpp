@@ -8,11 +8,14 @@
 #include "vpod/io/error.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <memory>
 #include <new>
 #include <random>
@@ -153,6 +156,52 @@ TEST(DatabaseFile, RefusesOtherVersionsAndOtherFiles) {
     EXPECT_NE(refusal(std::string(200, 'x')).find("not a vpod database"), std::string::npos);
     EXPECT_NE(refusal("# .PCD v0.7 - Point Cloud Data file format\n" + std::string(100, ' ')).find("bad magic"),
               std::string::npos);
+}
+
+// A forged file with a normal radius of 0 loaded, and then every scan failed.
+TEST(DatabaseFile, RefusesBuildParametersTheDetectorCannotUse) {
+    auto refusal_with = [](const std::function<void(DatabaseConfig&)>& forge) {
+        ModelDatabase db = small_database();
+        forge(db.config);
+        return refusal(encode_database(db));
+    };
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.normal_radius_m = 0; }).find("section 'meta': normal radius 0"),
+              std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.normal_radius_m = -0.03f; }).find("normal radius"), std::string::npos);
+    EXPECT_NE(refusal_with([&](DatabaseConfig& c) { c.normal_radius_m = nan; }).find("not finite"), std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.min_points = 1; }).find("min points 1 is not >= 2"), std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.voxel_grid->leaf_size = 0; }).find("voxel leaf size"),
+              std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.partial.step_m = -1; }).find("cut step"), std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.partial.min_extent_m = 0.5f; }).find("extents"), std::string::npos);
+    EXPECT_NE(refusal_with([](DatabaseConfig& c) { c.partial.min_extent_m = -0.1f; }).find("extents"), std::string::npos);
+    // Without a voxel grid the leaf is not used, and a cloud-sized extent range is fine.
+    EXPECT_EQ(refusal_with([](DatabaseConfig& c) {
+                  c.voxel_grid.reset();
+                  c.partial.min_extent_m = c.partial.max_extent_m;
+              }),
+              "");
+}
+
+class DatabaseInput : public vpod::test::ScratchDirTest {};
+
+// `--db` of a FIFO hung in open(), /dev/zero read until std::bad_alloc, a directory gave no name.
+TEST_F(DatabaseInput, OnlyARegularFileIsRead) {
+    const std::filesystem::path fifo = dir_ / "db.vpod";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    auto message = [](const std::filesystem::path& path) {
+        try {
+            load_database(path);
+        } catch (const IoError& error) {
+            EXPECT_EQ(error.file(), path);
+            return std::string(error.what());
+        }
+        return std::string("accepted");
+    };
+    EXPECT_NE(message(fifo).find("not a regular file (a FIFO)"), std::string::npos);
+    EXPECT_EQ(message("/dev/zero"), "/dev/zero: not a regular file (a device)");
+    EXPECT_EQ(message(dir_), dir_.string() + ": is a directory");
 }
 
 // Whatever a damaged file holds, decoding ends in IoError, never a crash or a huge allocation.
