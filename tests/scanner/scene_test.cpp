@@ -5,6 +5,7 @@
 #include "vpod/io/error.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -193,6 +194,35 @@ TEST_F(SceneFile, RejectsASensorInsideAnObject) {
 TEST_F(SceneFile, RejectsUnreadableFiles) {
     error_of<IoError>("{\"sensor\": ", "");
     EXPECT_THROW(load_scene(dir_ / "absent.json"), IoError);
+}
+
+// 1e400 escaped as json::out_of_range, naming no file; 100,000 levels of nesting overflowed the
+// stack; a FIFO hung in open().
+TEST_F(SceneFile, RefusesHostileJsonNamingTheFile) {
+    EXPECT_NE(error_of<IoError>(std::string("{") + kSensor + R"(, "floor": 1e400, "objects": []})", "")
+                  .find("not valid JSON"),
+              std::string::npos);
+    EXPECT_NE(error_of<IoError>(std::string(100000, '[') + std::string(100000, ']'), "").find("JSON nests deeper than 64"),
+              std::string::npos);
+    const std::filesystem::path fifo = dir_ / "fifo.json";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    try {
+        load_scene(fifo);
+        ADD_FAILURE() << "a FIFO was read";
+    } catch (const IoError& error) {
+        EXPECT_EQ(std::string(error.what()), fifo.string() + ": not a regular file (a FIFO)");
+    }
+}
+
+// 3,000 boxes ran for minutes (300 took 20 s): each object costs a scan of its own.
+TEST_F(SceneFile, RefusesMoreObjectsThanTheLimit) {
+    std::string objects;
+    for (std::size_t i = 0; i <= kMaxSceneObjects; ++i)
+        objects += std::string(i ? ", " : "") + R"({"builtin": "box", "position": [)" + std::to_string(2 + i) + ", 0, 0]}";
+    EXPECT_NE(error_of<std::invalid_argument>(scene_with(objects), "/objects")
+                  .find(std::to_string(kMaxSceneObjects + 1) + " objects, more than the limit of " +
+                        std::to_string(kMaxSceneObjects)),
+              std::string::npos);
 }
 
 TEST(WindingNumber, IsOneInsideAClosedBoxAndZeroOutside) {

@@ -16,6 +16,7 @@
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/json_text.hpp"
 #include "vpod/scanner/scene.hpp"
 
 #include <nlohmann/json.hpp>
@@ -71,15 +72,7 @@ struct TruthScan {
     std::vector<TruthObject> objects;
 };
 
-json read_json_file(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path, "cannot open");
-    try {
-        return json::parse(in);
-    } catch (const json::exception& error) {
-        throw IoError(path, std::string("not JSON: ") + error.what());
-    }
-}
+json read_json_file(const fs::path& path) { return vpod::read_json_file<json>(path); }
 
 /// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed).
 TruthScan scan_scene_file(const fs::path& path) {

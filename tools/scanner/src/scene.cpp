@@ -1,14 +1,15 @@
 #include "vpod/scanner/scene.hpp"
 
 #include "vpod/io/error.hpp"
+#include "vpod/io/json_text.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <numbers>
+#include <new>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -321,26 +322,23 @@ Scene parse_scene(const json& value, const std::filesystem::path& file) {
     }
     const json& objects = check.required(value, "", "objects");
     if (!objects.is_array()) check.fail("/objects", std::string("expected an array, found ") + objects.type_name());
+    if (objects.size() > kMaxSceneObjects)
+        check.fail("/objects", std::to_string(objects.size()) + " objects, more than the limit of " +
+                                   std::to_string(kMaxSceneObjects) + " (each costs a scan of its own)");
     for (std::size_t i = 0; i < objects.size(); ++i)
         scene.objects.push_back(parse_object(check, objects[i], object_pointer(i), file, true));
     return scene;
 }
 
 LoadedScene load_scene(const std::filesystem::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw IoError(file, "cannot open");
-    std::stringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw IoError(file, "read error");
-    json value;
+    const json value = read_json_file<json>(file);
     try {
-        value = json::parse(text.str());
-    } catch (const json::parse_error& error) {
-        throw IoError(file, std::string("not valid JSON: ") + error.what());
+        LoadedScene loaded{parse_scene(value, file), {}};
+        loaded.world = build_world(loaded.scene, file);
+        return loaded;
+    } catch (const std::bad_alloc&) {
+        throw IoError(file, "not enough memory for the scene's meshes");
     }
-    LoadedScene loaded{parse_scene(value, file), {}};
-    loaded.world = build_world(loaded.scene, file);
-    return loaded;
 }
 
 std::vector<LabeledMesh> build_world(const Scene& scene, const std::filesystem::path& file) {

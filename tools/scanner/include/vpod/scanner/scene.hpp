@@ -53,14 +53,20 @@ struct LoadedScene {
     std::vector<LabeledMesh> world;
 };
 
+/// The most objects a scene may hold: every object costs a scan of its own for the ground truth
+/// (object_visibility) and a containment test against every other, so this bound keeps
+/// `vpod scan` of a scene to seconds.
+inline constexpr std::size_t kMaxSceneObjects = 64;
+
 /// Checks the JSON against the schema: unknown keys, missing fields, wrong types, unknown
-/// builtin types or parameters, values out of range, a bad sensor. Mesh paths are resolved
+/// builtin types or parameters, values out of range, a bad sensor, more than kMaxSceneObjects. Mesh paths are resolved
 /// against the folder of `file`, which also names the scene in messages. Throws
 /// std::invalid_argument "<file>: <json pointer>: <problem>". Reads no mesh.
 Scene parse_scene(const nlohmann::json& json, const std::filesystem::path& file);
 
 /// Reads a scene file, parses it, builds its world and checks its geometry (build_world).
-/// Throws IoError for a file that cannot be read or is not JSON, std::invalid_argument for the
+/// Throws IoError for a file that cannot be read (only a regular file is opened) or is not JSON
+/// (nesting deeper than kMaxJsonDepth, a number too large for a double), std::invalid_argument for the
 /// rest, every message "<file>: <json pointer>: <problem>".
 LoadedScene load_scene(const std::filesystem::path& file);
 
