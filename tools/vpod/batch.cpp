@@ -1,6 +1,8 @@
 #include "vpod/batch.hpp"
 
 #include "vpod/io/error.hpp"
+#include "vpod/io/input_file.hpp"
+#include "vpod/io/json_text.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -20,8 +22,10 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <new>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace vpod::cli {
 namespace {
@@ -177,22 +181,64 @@ std::vector<BatchItem> list_directory(const fs::path& dir, const std::vector<std
     return items;
 }
 
+namespace {
+
+/// Calls `visit(line, number)` for each line of `text` ('\n' ends a line, a '\r' before it is
+/// dropped), numbered from 1. The last one is passed only when it is complete (ends in '\n') or
+/// `keep_unterminated` says so.
+template <class Visit>
+void for_each_line(std::string_view text, bool keep_unterminated, Visit visit) {
+    std::size_t number = 1;
+    for (std::size_t start = 0; start < text.size(); ++number) {
+        const std::size_t end = text.find('\n', start);
+        if (end == std::string_view::npos && !keep_unterminated) return;
+        std::string_view line = text.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start);
+        if (line.ends_with('\r')) line.remove_suffix(1);
+        visit(line, number);
+        start = end == std::string_view::npos ? text.size() : end + 1;
+    }
+}
+
+/// What makes two manifest entries one scan whatever their spelling (a/../b.pcd and b.pcd, a
+/// relative and an absolute path, a link): the file's device and inode, or for a file that does
+/// not exist (its item will fail) its weakly canonical path.
+std::string file_identity(const fs::path& path) {
+    struct stat info {};
+    if (::stat(path.c_str(), &info) == 0)
+        return "inode " + std::to_string(info.st_dev) + ":" + std::to_string(info.st_ino);
+    std::error_code error;
+    const fs::path canonical = fs::weakly_canonical(path, error);
+    return "path " + (error ? fs::absolute(path, error) : canonical).lexically_normal().string();
+}
+
+// PATH_MAX: a longer line is not a path (a binary file given as a manifest, say).
+constexpr std::size_t kMaxManifestLine = 4096;
+
+}  // namespace
+
 std::vector<BatchItem> read_manifest(const fs::path& manifest) {
-    std::ifstream in(manifest);
-    if (!in) throw IoError(manifest, "cannot open: " + errno_text());
+    const InputFile file(manifest);
     std::vector<BatchItem> items;
-    std::unordered_set<std::string> keys;
-    std::string line;
-    for (std::size_t number = 1; std::getline(in, line); ++number) {
+    std::unordered_map<std::string, std::pair<std::size_t, std::string>> seen;  // identity -> line, key
+    for_each_line(file.text(), true, [&](std::string_view line, std::size_t number) {
+        const std::string where = "line " + std::to_string(number);
+        if (line.size() > kMaxManifestLine)
+            throw IoError(manifest, where + " is longer than " + std::to_string(kMaxManifestLine) +
+                                        " bytes: not a path (is this a manifest?)");
+        if (line.find('\0') != std::string_view::npos)
+            throw IoError(manifest, where + " holds a NUL byte, which no path can");
         const std::string_view entry = trim(line);
-        if (entry.empty() || entry.front() == '#') continue;
+        if (entry.empty() || entry.front() == '#') return;
         const fs::path path(entry);
         std::string key = path.lexically_normal().generic_string();
-        if (!keys.insert(key).second)
-            throw IoError(manifest, "line " + std::to_string(number) + ": " + key + " is listed twice");
-        items.push_back({std::move(key), path.is_absolute() ? path : manifest.parent_path() / path});
-    }
-    if (in.bad()) throw IoError(manifest, "cannot read: " + errno_text());
+        fs::path resolved = path.is_absolute() ? path : manifest.parent_path() / path;
+        const auto [earlier, inserted] = seen.try_emplace(file_identity(resolved), number, key);
+        if (!inserted)
+            throw IoError(manifest, where + ": " + key + " is listed twice (line " + std::to_string(earlier->second.first) +
+                                        ": " + earlier->second.second + ")");
+        items.push_back({std::move(key), std::move(resolved)});
+    });
+    if (items.empty()) throw IoError(manifest, "lists no scans or scene files");
     return items;
 }
 
@@ -251,18 +297,22 @@ void ResultsWriter::write(const json& line) {
 }
 
 void for_each_result(const fs::path& results, const std::function<void(const json&)>& visit) {
-    std::ifstream in(results, std::ios::binary);
-    if (!in) throw IoError(results, "cannot open: " + errno_text());
-    std::string line;
-    for (std::size_t number = 1; std::getline(in, line); ++number) {
-        // getline stops at the end of the file without a newline only on a torn last line.
-        if (in.eof()) break;
-        if (trim(line).empty()) continue;
-        json value = json::parse(line, nullptr, false);
-        if (!value.is_object()) throw IoError(results, "line " + std::to_string(number) + ": not a JSON object");
+    const InputFile file(results);
+    // A last line without its newline is a killed run's torn write.
+    for_each_line(file.text(), false, [&](std::string_view line, std::size_t number) {
+        if (trim(line).empty()) return;
+        const std::string where = "line " + std::to_string(number);
+        if (json_nests_deeper_than(line, kMaxJsonDepth))
+            throw IoError(results, where + ": nests deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects");
+        json value;
+        try {
+            value = json::parse(line.begin(), line.end(), nullptr, false);
+        } catch (const std::bad_alloc&) {
+            throw IoError(results, where + ": not enough memory to parse its " + std::to_string(line.size()) + " bytes");
+        }
+        if (!value.is_object()) throw IoError(results, where + ": not a JSON object");
         visit(value);
-    }
-    if (in.bad()) throw IoError(results, "cannot read: " + errno_text());
+    });
 }
 
 std::unordered_set<std::string> done_items(const fs::path& results) {
@@ -272,7 +322,8 @@ std::unordered_set<std::string> done_items(const fs::path& results) {
     for_each_result(results, [&](const json& line) {
         const auto item = line.find("item");
         if (item == line.end() || !item->is_string())
-            throw IoError(results, "a line has no \"item\" string: " + excerpt(line.dump()));
+            throw IoError(results, "a line has no \"item\" string: " +
+                                       excerpt(line.dump(-1, ' ', false, json::error_handler_t::replace)));
         done.insert(item->get<std::string>());
     });
     return done;

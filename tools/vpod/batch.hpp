@@ -39,7 +39,8 @@ std::vector<BatchItem> list_directory(const std::filesystem::path& dir, const st
 /// absolute; blank lines and lines starting with '#' are skipped, surrounding spaces trimmed.
 /// Kept in the manifest's order (the shard slice depends on it). The files are not opened here:
 /// one that is missing fails as its item does. Throws IoError ("<manifest>: line 3: ...") for an
-/// unreadable manifest or a path listed twice.
+/// unreadable manifest, one that lists nothing, a line with a NUL byte or longer than 4096 bytes,
+/// or one file listed twice, under any spelling (compared by inode, or canonical path).
 std::vector<BatchItem> read_manifest(const std::filesystem::path& manifest);
 
 /// One slice of a batch, 0-based like Slurm's SLURM_ARRAY_TASK_ID and Kubernetes'
@@ -86,7 +87,7 @@ private:
 /// Calls `visit` on each line of a results file, parsed, in file order, holding one line at a
 /// time. A last line with no newline is a killed run's torn write and is skipped, and so are
 /// blank lines. Throws IoError ("<file>: line 3: ...") when the file is missing or unreadable or
-/// a whole line is not a JSON object.
+/// a whole line is not a JSON object or nests deeper than kMaxJsonDepth.
 void for_each_result(const std::filesystem::path& results, const std::function<void(const nlohmann::json&)>& visit);
 
 /// The "item" keys of a results file's lines, failed ones included (a failure is an outcome:
