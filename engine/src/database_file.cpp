@@ -2,14 +2,14 @@
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/input_file.hpp"
 
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
+#include <new>
 #include <stdexcept>
 #include <string_view>
 #include <type_traits>
@@ -362,6 +362,12 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     const auto switches = meta.get<std::uint32_t>();
     if (switches & ~kVfhSwitchMask) meta.fail("unknown VFH switches");
     features.vfh = {(switches & kNormalizeBins) != 0, (switches & kNormalizeDistances) != 0, (switches & kFillSizeComponent) != 0};
+    // The detector uses these as they are: a forged value would fail every scan, not this file.
+    const PartialModelParams& partial = db.config.partial;
+    if (!(partial.step_m > 0)) meta.fail("cut step " + std::to_string(partial.step_m) + " m is not > 0");
+    if (!(partial.min_extent_m >= 0 && partial.min_extent_m <= partial.max_extent_m))
+        meta.fail("extents " + std::to_string(partial.min_extent_m) + " to " + std::to_string(partial.max_extent_m) +
+                  " m are not 0 <= min <= max");
     try {
         validate_feature_recipe(features);
     } catch (const std::invalid_argument& error) {
@@ -456,11 +462,12 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
 }
 
 ModelDatabase load_database(const std::filesystem::path& path, std::uint64_t* content_id) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path, "cannot open");
-    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    if (in.bad()) throw IoError(path, "read error");
-    return decode_database(as_bytes(bytes), path, content_id);
+    const InputFile file(path);
+    try {
+        return decode_database(file.bytes(), path, content_id);
+    } catch (const std::bad_alloc&) {
+        throw IoError(path, "not enough memory to load its " + std::to_string(file.bytes().size()) + " bytes");
+    }
 }
 
 HistogramMatrixView vfh_in_place(std::span<const std::byte> image, const std::filesystem::path& name) {

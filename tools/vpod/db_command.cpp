@@ -12,6 +12,7 @@
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/json_text.hpp"
 #include "vpod/scanner/acquire.hpp"
 #include "vpod/scanner/furniture.hpp"
 
@@ -22,11 +23,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -46,18 +45,6 @@ struct DbInfoOptions {
     std::string file;
     bool json = false;
 };
-
-nlohmann::json read_json(const std::filesystem::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw IoError(file, "cannot open");
-    std::stringstream text;
-    text << in.rdbuf();
-    try {
-        return nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::parse_error& error) {
-        throw IoError(file, std::string("not valid JSON: ") + error.what());
-    }
-}
 
 /// Where `vpod acquire` put the object of one view: from the manifest's sensor position and
 /// heading and the scan's distance_m and rotation_deg; nullopt when any is missing (a manifest
@@ -82,7 +69,7 @@ std::optional<Eigen::Isometry3f> manifest_object_pose(const nlohmann::json& mani
 /// The views of one `vpod acquire` folder, in manifest order.
 void read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& views) {
     const std::filesystem::path manifest = folder / "manifest.json";
-    const nlohmann::json json = read_json(manifest);
+    const nlohmann::json json = read_json_file<nlohmann::json>(manifest);
     if (!json.is_object() || !json.contains("scans") || !json["scans"].is_array())
         throw IoError(manifest, "expected an object with a \"scans\" array (as vpod acquire writes)");
     const std::string object_class = json.value("class", std::string());
@@ -122,7 +109,7 @@ std::vector<ModelView> default_views(const std::filesystem::path& reference, std
     std::vector<ModelView> views;
     for (const char* name : {"chair", "table"}) {
         const std::filesystem::path file = reference / (std::string(name) + ".json");
-        const scanner::SceneObject object = scanner::parse_object_spec(read_json(file), file);
+        const scanner::SceneObject object = scanner::parse_object_spec(read_json_file<nlohmann::json>(file), file);
         scanner::AcquireConfig config;
         config.sensor.seed = seed;
         for (scanner::AcquiredView& view : scanner::acquire(scanner::object_mesh(object, file, ""), config)) {
@@ -221,7 +208,7 @@ void run_info(const DbInfoOptions& options) {
               {"max_extent_m", c.partial.max_extent_m},
               {"features", feature_recipe_json(c.features)}}},
             {"classes", classes}};
-        std::cout << info.dump(2) << "\n";
+        std::cout << info.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
         return;
     }
     std::printf("%s: vpod database version %u, %.2f MB\n", options.file.c_str(), kDatabaseFormatVersion,

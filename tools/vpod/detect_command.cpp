@@ -13,13 +13,13 @@
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -133,22 +133,12 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
     return cloud;
 }
 
-json read_json(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw IoError(path, "cannot open");
-    try {
-        return json::parse(in);
-    } catch (const json::exception& error) {
-        throw IoError(path, std::string("not JSON: ") + error.what());
-    }
-}
-
 /// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
 /// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
 void print_truth_table(const DetectOptions& options, const Detector& detector, const PointCloud& scan,
                        const DetectionResult& result) {
     if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
-    const json truth = read_json(options.truth);
+    const json truth = read_json_file<json>(options.truth);
     std::map<std::uint32_t, json> objects;
     try {
         for (const json& object : truth.at("objects")) objects[object.at("id").get<std::uint32_t>()] = object;
@@ -252,7 +242,7 @@ std::vector<std::string> input_warnings(const DetectOptions& options, const Poin
     }
     if (!options.truth.empty()) {
         // vpod scan's truth counts the scan's points and each object's labelled points.
-        const json truth = read_json(options.truth);
+        const json truth = read_json_file<json>(options.truth);
         const json points = truth.value("points", json());
         bool same = !points.is_number_unsigned() || points.get<std::size_t>() == scan.size();
         if (same && scan.has_label() && truth.value("objects", json()).is_array()) {
@@ -291,7 +281,9 @@ void run_detect(DetectOptions& options) {
                                              pose.translation())
                                     : scan.points;
     // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
-    const std::string json_text = detections_json(options, *detector, result, pose).dump(1) + "\n";
+    // File names need not be UTF-8: replace what JSON cannot hold rather than fail after the work.
+    const std::string json_text =
+        detections_json(options, *detector, result, pose).dump(1, ' ', false, json::error_handler_t::replace) + "\n";
     std::vector<FileContents> outputs{{options.out, json_text}};
     std::string cloud_bytes;
     if (!options.cloud_out.empty()) {
