@@ -116,6 +116,8 @@ TEST(StatisticalOutlierRemoval, TinyCloudsAreDefined) {
 TEST(StatisticalOutlierRemoval, BadParametersAreRefused) {
     const Points points = plane_with_outliers(5, 0, 1);
     EXPECT_THROW(statistical_outlier_removal(points, {.mean_k = 0}), std::invalid_argument);
+    EXPECT_THROW(statistical_outlier_removal(points, {.mean_k = kMaxMeanK + 1}), std::invalid_argument);
+    EXPECT_NO_THROW(statistical_outlier_removal(points, {.mean_k = kMaxMeanK}));
     EXPECT_THROW(statistical_outlier_removal(points, {.mean_k = 5, .std_multiplier = std::numeric_limits<double>::infinity()}),
                  std::invalid_argument);
 }
@@ -177,6 +179,87 @@ TEST(RadiusOutlierRemoval, DegenerateCloudsAndParameters) {
     EXPECT_TRUE(radius_outlier_removal(Eigen::Vector3f(1, 1, 1).replicate(1, 2), {.radius = 0.01f, .min_neighbors = 2}).empty());
     EXPECT_THROW(radius_outlier_removal(Points(3, 0), {.radius = 0.0f}), std::invalid_argument);
     EXPECT_THROW(radius_outlier_removal(Points(3, 0), {.radius = -1.0f}), std::invalid_argument);
+}
+
+/// Random points in a 20 cm cube, then copies of some of them: ten of one point, three of
+/// another, (0, 0, 0) thirty times, and pairs; a NaN among them.
+Points cloud_with_duplicates(unsigned seed) {
+    std::mt19937 random(seed);
+    std::uniform_real_distribution<float> coordinate(0.0f, 0.2f);
+    std::vector<Eigen::Vector3f> points;
+    for (int i = 0; i < 400; ++i) points.emplace_back(coordinate(random), coordinate(random), coordinate(random));
+    const Eigen::Vector3f often = points[7], thrice = points[100];
+    for (int c = 0; c < 10; ++c) points.push_back(often);
+    for (int c = 0; c < 3; ++c) points.push_back(thrice);
+    for (int c = 0; c < 30; ++c) points.emplace_back(c % 2 == 0 ? 0.0f : -0.0f, 0.0f, 0.0f);
+    for (int c = 0; c < 20; ++c) points.push_back(points[static_cast<std::size_t>(200 + c)]);
+    points.emplace_back(kNaN, 0.0f, 0.0f);
+    std::shuffle(points.begin(), points.end(), random);
+    Points result(3, static_cast<Eigen::Index>(points.size()));
+    for (std::size_t i = 0; i < points.size(); ++i) result.col(static_cast<Eigen::Index>(i)) = points[i];
+    return result;
+}
+
+TEST(StatisticalOutlierRemoval, AgreesWithTheDefinitionOnDuplicatePoints) {
+    const Points points = cloud_with_duplicates(3);
+    Points finite(3, 0);
+    Indices finite_columns;
+    for (Eigen::Index i = 0; i < points.cols(); ++i)
+        if (points.col(i).allFinite()) finite_columns.push_back(static_cast<std::uint32_t>(i));
+    finite = select_points(points, finite_columns);
+    for (const std::uint32_t mean_k : {2u, 5u, 12u, 40u})
+        for (const double multiplier : {-0.5, 0.5}) {
+            Indices expected;
+            for (const std::uint32_t i : brute_force_statistical_outliers(finite, mean_k, multiplier))
+                expected.push_back(finite_columns[i]);
+            EXPECT_EQ(statistical_outlier_removal(points, {.mean_k = mean_k, .std_multiplier = multiplier}), expected)
+                << mean_k << " " << multiplier;
+        }
+}
+
+/// `copies` copies of (0, 0, 0), then `spread` points on a 1 cm grid beside them: a search
+/// that visits every copy per copy would take minutes.
+Points many_copies_and_a_plane(int copies, int side) {
+    Points points = Points::Zero(3, copies + side * side);
+    for (int y = 0; y < side; ++y)
+        for (int x = 0; x < side; ++x)
+            points.col(copies + y * side + x) = Eigen::Vector3f(0.5f + 0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0.0f);
+    return points;
+}
+
+TEST(StatisticalOutlierRemoval, ManyCopiesOfOnePointStayLinear) {
+    // 200,000 "no return" points at the origin: each one's 21 nearest are copies (distance 0).
+    const Points points = many_copies_and_a_plane(200000, 20);
+    const Indices kept = statistical_outlier_removal(points, {.mean_k = 20, .std_multiplier = 1.0});
+    // Mean distance 0 for the copies, over 1 cm for the plane: the mean and sigma are tiny, so
+    // the copies stay and the plane goes.
+    EXPECT_EQ(kept, first_n(200000));
+}
+
+TEST(RadiusOutlierRemoval, AgreesWithTheDefinitionOnDuplicatePoints) {
+    const Points points = cloud_with_duplicates(4);
+    for (const std::uint32_t neighbors : {0u, 1u, 2u, 3u, 9u, 10u, 11u, 29u, 30u})
+        for (const float radius : {0.01f, 0.04f})
+            EXPECT_EQ(radius_outlier_removal(points, {.radius = radius, .min_neighbors = neighbors}),
+                      radius_outliers_brute_force(points, radius, neighbors)) << neighbors << " " << radius;
+    // More neighbours than there are other points: nothing can be kept (and nothing is
+    // allocated per neighbour).
+    EXPECT_TRUE(radius_outlier_removal(points, {.radius = 1.0f, .min_neighbors = 4000000000u}).empty());
+}
+
+TEST(RadiusOutlierRemoval, ManyCopiesOfTwoPointsStayLinear) {
+    // Two piles of 100,000 copies 3.5 cm apart, inside one another's cells of 3 cm: counting
+    // copy by copy would test 10^10 pairs.
+    Points points = Points::Zero(3, 200001);
+    points.middleCols(100000, 100000).colwise() = Eigen::Vector3f(0.035f, 0.0f, 0.0f);
+    points.col(200000) = Eigen::Vector3f(0.0f, 0.0f, 0.02f);
+    const Indices kept = radius_outlier_removal(points, {.radius = 0.03f, .min_neighbors = 5});
+    EXPECT_EQ(kept, first_n(200001));
+    // The first pile and the point above it have 100,000 others within 3 cm, the second pile
+    // 99,999: counting every copy must not cost a test per copy either.
+    Indices first_pile = first_n(100000);
+    first_pile.push_back(200000);
+    EXPECT_EQ(radius_outlier_removal(points, {.radius = 0.03f, .min_neighbors = 100000}), first_pile);
 }
 
 TEST(OutlierRemoval, SameResultOnOneAndTwoThreads) {

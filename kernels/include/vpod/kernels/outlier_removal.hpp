@@ -13,8 +13,13 @@ namespace vpod {
 /// pcl::StatisticalOutlierRemoval: d(p) = mean distance from p to its mean_k nearest valid
 /// neighbours (p itself excluded); with m and s the mean and the sample standard deviation of d
 /// over the valid points, p is an outlier iff d(p) > m + std_multiplier * s (strict).
+/// The largest StatisticalOutlierParams::mean_k: every point's search costs k, so a larger k
+/// (PCL accepts any) makes the filter quadratic rather than more useful.
+inline constexpr std::uint32_t kMaxMeanK = 1000;
+
 struct StatisticalOutlierParams {
-    /// Neighbours per point; must be >= 1. With fewer valid points, each uses all the others.
+    /// Neighbours per point; must be in [1, kMaxMeanK]. With fewer valid points, each uses all
+    /// the others.
     std::uint32_t mean_k = 50;
     /// The multiplier of s (PCL's setStddevMulThresh); may be negative.
     double std_multiplier = 1.0;
@@ -25,12 +30,14 @@ struct StatisticalOutlierParams {
 struct RadiusOutlierParams {
     /// Neighbourhood radius in metres; must be > 0.
     float radius = 0.05f;
-    /// Neighbours needed besides the point itself (PCL's setMinNeighborsInRadius).
+    /// Neighbours needed besides the point itself (PCL's setMinNeighborsInRadius). More than
+    /// the cloud's other valid points keeps nothing.
     std::uint32_t min_neighbors = 2;
 };
 
 /// Kept indices. Fewer than two valid points: all valid points are kept (no statistics).
-/// Throws std::invalid_argument for mean_k == 0 or a non-finite std_multiplier.
+/// Throws std::invalid_argument for mean_k outside [1, kMaxMeanK] or a non-finite
+/// std_multiplier. Both filters stay near-linear on exact duplicate points (see duplicates.hpp).
 Indices statistical_outlier_removal(const Points& points, const StatisticalOutlierParams& params = {});
 
 /// Kept indices. Throws std::invalid_argument for radius <= 0 or not finite.
