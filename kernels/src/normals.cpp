@@ -5,6 +5,7 @@
 
 #include "vpod/kernels/normals.hpp"
 
+#include "duplicates.hpp"
 #include "point_kd_tree.hpp"
 
 #include <tbb/blocked_range.h>
@@ -13,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -102,25 +104,32 @@ SmallestEigen smallest_eigenpair(const Eigen::Matrix3f& covariance) {
 }
 
 /// Covariance of the listed points, normalised by their count, accumulated in list order after
-/// shifting by the first one (PCL's single-pass shifted estimate).
-Eigen::Matrix3f shifted_covariance(const Points& points, const std::vector<Neighbor>& neighbours) {
+/// shifting by the first one (PCL's single-pass shifted estimate). weight(index) is how many
+/// copies of the point the list entry stands for (1 but for collapsed duplicates: a float
+/// product by 1 is exact, so that weight changes nothing on distinct points).
+template <class Weight>
+Eigen::Matrix3f shifted_covariance(const Points& points, const std::vector<Neighbor>& neighbours, const Weight& weight) {
     const Eigen::Vector3f shift = points.col(neighbours.front().index);
     std::array<float, 9> sums{};
+    std::size_t total = 0;
     for (const Neighbor& neighbour : neighbours) {
         const float x = points(0, neighbour.index) - shift.x();
         const float y = points(1, neighbour.index) - shift.y();
         const float z = points(2, neighbour.index) - shift.z();
-        sums[0] += x * x;
-        sums[1] += x * y;
-        sums[2] += x * z;
-        sums[3] += y * y;
-        sums[4] += y * z;
-        sums[5] += z * z;
-        sums[6] += x;
-        sums[7] += y;
-        sums[8] += z;
+        const std::uint32_t copies = weight(neighbour.index);
+        const auto w = static_cast<float>(copies);
+        total += copies;
+        sums[0] += w * (x * x);
+        sums[1] += w * (x * y);
+        sums[2] += w * (x * z);
+        sums[3] += w * (y * y);
+        sums[4] += w * (y * z);
+        sums[5] += w * (z * z);
+        sums[6] += w * x;
+        sums[7] += w * y;
+        sums[8] += w * z;
     }
-    const float count = static_cast<float>(neighbours.size());
+    const auto count = static_cast<float>(total);
     for (float& sum : sums) sum /= count;
     Eigen::Matrix3f covariance;
     covariance(0, 0) = sums[0] - sums[6] * sums[6];
@@ -141,8 +150,11 @@ struct Workspace {
 };
 
 void check_params(const NormalParams& params) {
-    if (params.k == 0 && !(params.radius > 0.0f))
-        throw std::invalid_argument("normals: radius must be > 0 when k is 0 (got " +
+    if (params.k > kMaxNormalNeighbors)
+        throw std::invalid_argument("normals: k must be at most " + std::to_string(kMaxNormalNeighbors) + " (got " +
+                                    std::to_string(params.k) + ")");
+    if (params.k == 0 && !(params.radius > 0.0f && std::isfinite(params.radius)))
+        throw std::invalid_argument("normals: radius must be positive and finite when k is 0 (got " +
                                     std::to_string(params.radius) + ")");
     if (!params.viewpoint.allFinite()) throw std::invalid_argument("normals: the viewpoint must be finite");
 }
@@ -156,25 +168,59 @@ SurfaceNormals estimate(const Points& points, const Indices* subset, const Norma
     result.curvature.assign(count, 0.0f);
     result.valid.assign(count, 0);
     if (count == 0) return result;
+    const auto column_of = [&](std::size_t i) {
+        return subset != nullptr ? (*subset)[i] : static_cast<std::uint32_t>(i);
+    };
 
-    const detail::PointKdTree tree(points, subset);
+    // The entries with a finite point, and the copies of each coordinate the search needs: k
+    // for the k nearest (ties go to the smaller column, so the copies beyond the k smallest are
+    // never chosen), one for a radius search, whose neighbours then count with their copies.
+    std::vector<std::uint32_t> columns;
+    std::vector<std::uint32_t> entries;
+    for (std::size_t i = 0; i < count; ++i)
+        if (points.col(column_of(i)).allFinite()) {
+            columns.push_back(column_of(i));
+            entries.push_back(static_cast<std::uint32_t>(i));
+        }
+    const detail::DuplicateCopies copies = detail::cap_duplicates(points, columns, params.k > 0 ? params.k : 1);
+    const bool collapsed = !copies.left_out.empty();
+    Indices searched;
+    std::vector<std::uint32_t> copies_of_column;
+    if (collapsed) {
+        for (const std::uint32_t position : copies.kept) searched.push_back(columns[position]);
+        if (params.k == 0) {
+            copies_of_column.assign(static_cast<std::size_t>(points.cols()), 1);
+            for (std::size_t j = 0; j < copies.kept.size(); ++j) copies_of_column[searched[j]] = copies.copies[j];
+        }
+    }
+    const detail::PointKdTree tree(points, collapsed ? &searched : subset);
+    const std::size_t k = std::min(params.k, tree.size());
     tbb::enumerable_thread_specific<Workspace> workspaces;
+    const std::size_t queries = collapsed ? copies.kept.size() : count;
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, count, 256), [&](const tbb::blocked_range<std::size_t>& range) {
+        tbb::blocked_range<std::size_t>(0, queries, 256), [&](const tbb::blocked_range<std::size_t>& range) {
             Workspace& workspace = workspaces.local();
-            for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                const Eigen::Index column = subset != nullptr ? (*subset)[i] : static_cast<Eigen::Index>(i);
-                const Eigen::Vector3f point = points.col(column);
+            for (std::size_t q = range.begin(); q != range.end(); ++q) {
+                const std::size_t i = collapsed ? entries[copies.kept[q]] : q;
+                const Eigen::Vector3f point = points.col(column_of(i));
                 if (!point.allFinite()) continue;
-                if (params.k > 0)
-                    tree.nearest(point, params.k, workspace.neighbours, workspace.scratch);
+                if (k > 0)
+                    tree.nearest(point, k, workspace.neighbours, workspace.scratch);
                 else
                     // Tree order is fixed by the tree alone, so skipping the sort keeps results
                     // independent of the thread count.
                     tree.within(point, params.radius, workspace.neighbours, workspace.scratch, false);
-                if (workspace.neighbours.size() < 3) continue;
-
-                const Eigen::Matrix3f covariance = shifted_covariance(points, workspace.neighbours);
+                Eigen::Matrix3f covariance;
+                if (copies_of_column.empty()) {
+                    if (workspace.neighbours.size() < 3) continue;
+                    covariance = shifted_covariance(points, workspace.neighbours, [](std::uint32_t) { return 1u; });
+                } else {
+                    std::size_t total = 0;
+                    for (const Neighbor& neighbour : workspace.neighbours) total += copies_of_column[neighbour.index];
+                    if (total < 3) continue;
+                    covariance = shifted_covariance(points, workspace.neighbours,
+                                                    [&](std::uint32_t index) { return copies_of_column[index]; });
+                }
                 const SmallestEigen eigen = smallest_eigenpair(covariance);
                 // Coincident or collinear neighbourhoods leave no plane: PCL reports NaN, we invalid.
                 if (!eigen.vector.allFinite()) continue;
@@ -193,6 +239,13 @@ SurfaceNormals estimate(const Points& points, const Indices* subset, const Norma
                 result.valid[i] = 1;
             }
         });
+    // A copy's neighbourhood is its leader's: the same coordinates query the same tree.
+    for (const auto& [position, leader] : copies.left_out) {
+        const std::size_t i = entries[position], from = entries[leader];
+        result.normals.col(static_cast<Eigen::Index>(i)) = result.normals.col(static_cast<Eigen::Index>(from));
+        result.curvature[i] = result.curvature[from];
+        result.valid[i] = result.valid[from];
+    }
     return result;
 }
 

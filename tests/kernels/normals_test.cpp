@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -207,6 +208,11 @@ TEST(Normals, RefusesInvalidParameters) {
     EXPECT_THROW(
         estimate_cluster_normals(plane, Indices{0, 16}, NormalParams{5, 0.0f, Eigen::Vector3f::Zero()}),
         std::out_of_range);
+    EXPECT_THROW(estimate_normals(plane, NormalParams{kMaxNormalNeighbors + 1, 0.03f, Eigen::Vector3f::Zero()}),
+                 std::invalid_argument);
+    EXPECT_THROW(estimate_normals(plane, NormalParams{0, std::numeric_limits<float>::infinity(), Eigen::Vector3f::Zero()}),
+                 std::invalid_argument);
+    EXPECT_NO_THROW(estimate_normals(plane, NormalParams{kMaxNormalNeighbors, 0.03f, Eigen::Vector3f::Zero()}));
     // k wins over the radius, so a k search ignores a meaningless radius.
     EXPECT_NO_THROW(estimate_normals(plane, NormalParams{5, -1.0f, Eigen::Vector3f::Zero()}));
 }
@@ -235,6 +241,91 @@ TEST(Normals, SubsetUsesOnlyItsOwnPoints) {
     int tilted = 0;
     for (Eigen::Index i = 0; i < 100; ++i) tilted += of_scene.normals(2, i) < 0.999f;
     EXPECT_GT(tilted, 10);
+}
+
+/// The normal and curvature of a neighbourhood (a list of columns, copies repeated) in double
+/// precision: mean-centred covariance and Eigen's self-adjoint solver. False, checking nothing,
+/// for a neighbourhood of two distinct points (its copies), which has no normal.
+bool expect_reference_normal(const Points& points, const std::vector<Eigen::Index>& neighbourhood,
+                             const SurfaceNormals& result, Eigen::Index i) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Index j : neighbourhood) mean += points.col(j).cast<double>();
+    mean /= static_cast<double>(neighbourhood.size());
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (const Eigen::Index j : neighbourhood) {
+        const Eigen::Vector3d d = points.col(j).cast<double>() - mean;
+        covariance += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+    if (solver.eigenvalues()(1) < 1e-9 * solver.eigenvalues()(2)) return false;
+    EXPECT_EQ(result.valid[static_cast<std::size_t>(i)], 1) << i;
+    EXPECT_GT(std::abs(result.normals.col(i).cast<double>().dot(solver.eigenvectors().col(0))), std::cos(2e-3)) << i;
+    const double curvature = solver.eigenvalues()(0) / solver.eigenvalues().sum();
+    EXPECT_NEAR(result.curvature[static_cast<std::size_t>(i)], curvature, 1e-4 * std::max(curvature, 1e-2)) << i;
+    return true;
+}
+
+TEST(Normals, DuplicatePointsCountWithEveryCopy) {
+    // A noisy surface, then 1 to 6 more copies of 300 of its points: a neighbourhood holds
+    // every copy (the k nearest among ties by index, a radius search all of them).
+    std::mt19937 random(21);
+    const Points surface = noisy_surface(3000, random);
+    std::vector<Eigen::Index> originals;
+    std::vector<Eigen::Index> copied;
+    for (Eigen::Index i = 0; i < 300; ++i)
+        for (Eigen::Index c = 0; c <= i % 6; ++c) copied.push_back(i * 10);
+    Points points(3, surface.cols() + static_cast<Eigen::Index>(copied.size()));
+    points.leftCols(surface.cols()) = surface;
+    for (std::size_t c = 0; c < copied.size(); ++c) points.col(surface.cols() + static_cast<Eigen::Index>(c)) = surface.col(copied[c]);
+
+    const auto by_distance = [&](Eigen::Index i) {
+        std::vector<std::pair<float, Eigen::Index>> all;
+        for (Eigen::Index j = 0; j < points.cols(); ++j) all.emplace_back((points.col(j) - points.col(i)).squaredNorm(), j);
+        std::sort(all.begin(), all.end());
+        return all;
+    };
+    const NormalParams k_search{12, 0.0f, Eigen::Vector3f(0, 0, 5)};
+    const NormalParams radius_search{0, 0.02f, Eigen::Vector3f(0, 0, 5)};
+    const SurfaceNormals nearest = estimate_normals(points, k_search);
+    const SurfaceNormals within = estimate_normals(points, radius_search);
+    int checked = 0;
+    for (Eigen::Index i = 0; i < points.cols(); i += (i < 3000 ? 10 : 7)) {
+        const auto all = by_distance(i);
+        std::vector<Eigen::Index> k_nearest, inside;
+        for (std::size_t n = 0; n < 12; ++n) k_nearest.push_back(all[n].second);
+        for (const auto& [squared, j] : all)
+            if (squared < 0.02f * 0.02f) inside.push_back(j);
+        checked += expect_reference_normal(points, k_nearest, nearest, i) ? 1 : 0;
+        if (inside.size() >= 3) checked += expect_reference_normal(points, inside, within, i) ? 1 : 0;
+    }
+    EXPECT_GT(checked, 800);
+    // A copy's normal is its original's, to the bit.
+    for (std::size_t c = 0; c < copied.size(); ++c) {
+        const Eigen::Index copy = surface.cols() + static_cast<Eigen::Index>(c);
+        for (const SurfaceNormals* result : {&nearest, &within}) {
+            EXPECT_EQ(result->normals.col(copy), result->normals.col(copied[c])) << copy;
+            EXPECT_EQ(result->curvature[static_cast<std::size_t>(copy)], result->curvature[static_cast<std::size_t>(copied[c])]);
+            EXPECT_EQ(result->valid[static_cast<std::size_t>(copy)], result->valid[static_cast<std::size_t>(copied[c])]);
+        }
+    }
+}
+
+TEST(Normals, ManyCopiesOfOnePointStayLinear) {
+    // 200,000 "no return" points at the origin beside a plane: a radius search per copy would
+    // list every copy, 4 * 10^10 neighbours in all.
+    Points points = Points::Zero(3, 200000 + 400);
+    points.rightCols(400) = grid_plane(20);
+    points.rightCols(400).row(0).array() += 0.1f;
+    for (const NormalParams& params : {NormalParams{10, 0.0f, Eigen::Vector3f(0, 0, 1)},
+                                       NormalParams{0, 0.03f, Eigen::Vector3f(0, 0, 1)}}) {
+        const SurfaceNormals result = estimate_normals(points, params);
+        // The copies have no plane (a zero covariance); the plane has its normal.
+        for (std::size_t i = 0; i < 200000; i += 997) EXPECT_EQ(result.valid[i], 0) << i;
+        for (Eigen::Index i = 200000; i < points.cols(); ++i) {
+            ASSERT_EQ(result.valid[static_cast<std::size_t>(i)], 1) << i;
+            EXPECT_FLOAT_EQ(result.normals(2, i), 1.0f) << i;
+        }
+    }
 }
 
 TEST(Normals, SameBitsForOneAndTwoThreads) {

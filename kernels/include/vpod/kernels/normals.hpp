@@ -13,10 +13,15 @@
 
 namespace vpod {
 
+/// The largest NormalParams::k: every query costs k, so a larger k (PCL accepts any) makes
+/// the estimate quadratic rather than smoother.
+inline constexpr std::size_t kMaxNormalNeighbors = 1000;
+
 /// How each point's neighbourhood is chosen and where the sensor was.
 struct NormalParams {
-    /// k nearest neighbours, the query point itself included (PCL's k-search). When k > 0 it
-    /// wins and `radius` is ignored; k = 0 selects the radius search.
+    /// k nearest neighbours, the query point itself included (PCL's k-search), at most
+    /// kMaxNormalNeighbors. When k > 0 it wins and `radius` is ignored; k = 0 selects the
+    /// radius search.
     std::size_t k = 0;
     /// Every point closer than `radius` (strictly, like PCL), the query included. Used when
     /// k == 0 and must then be > 0.
@@ -38,8 +43,12 @@ struct SurfaceNormals {
     std::size_t size() const noexcept { return valid.size(); }
 };
 
-/// Normals of every column of `points`, neighbours taken among all valid points.
-/// Throws std::invalid_argument for k == 0 with radius <= 0 (or NaN), or a non-finite viewpoint.
+/// Normals of every column of `points`, neighbours taken among all valid points. Exact
+/// duplicate points are searched once: a radius neighbourhood counts a point's copies in its
+/// covariance sums as a weight (not copy by copy, so their float sums may differ from PCL's in
+/// the last bits), and the work stays near-linear however many copies there are.
+/// Throws std::invalid_argument for k > kMaxNormalNeighbors, k == 0 with radius <= 0 or not
+/// finite, or a non-finite viewpoint.
 SurfaceNormals estimate_normals(const Points& points, const NormalParams& params = {});
 
 /// Normals of the columns listed in `subset` (e.g. one cluster), neighbours taken only among
