@@ -1,5 +1,7 @@
 #include "vpod/kernels/clustering.hpp"
 
+#include "duplicates.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -134,11 +136,14 @@ std::vector<std::array<std::int64_t, 3>> forward_offsets() {
 }
 
 /// The valid points binned into cells: the points of cell c are members[begin[c], begin[c + 1]),
-/// ascending; cells are numbered in order of their smallest point.
+/// ascending; cells are numbered in order of their smallest point. Exact duplicates link
+/// exactly what their first copy links, so only that copy is a member (the link tests between
+/// two cells stay linear in their distinct points); sizes[c] counts every copy.
 struct CellGrid {
     std::vector<std::uint64_t> keys;
     std::vector<std::uint32_t> begin;
     std::vector<std::uint32_t> members;
+    std::vector<std::size_t> sizes;
     std::vector<Eigen::AlignedBox3f> boxes;
     std::vector<std::uint32_t> cell_of_point;  // kNoCell for invalid points
 };
@@ -149,6 +154,11 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
     for (std::size_t i = 0; i < n; ++i)
         if (points.col(static_cast<Eigen::Index>(i)).allFinite())
             lowest = lowest.min(points.col(static_cast<Eigen::Index>(i)).cast<double>().array());
+
+    std::vector<std::uint32_t> finite;
+    for (std::size_t i = 0; i < n; ++i)
+        if (points.col(static_cast<Eigen::Index>(i)).allFinite()) finite.push_back(static_cast<std::uint32_t>(i));
+    const detail::DuplicateCopies copies = detail::cap_duplicates(points, finite, 1);
 
     CellGrid grid;
     std::vector<std::uint64_t> point_keys(n, kEmptyKey);
@@ -173,6 +183,7 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
         throw std::invalid_argument("euclidean_clusters: the cloud spans more than 2^21 cells of tolerance/sqrt(3) "
                                     "along an axis; split it or use a larger tolerance");
 
+    for (const auto& [position, leader] : copies.left_out) point_keys[finite[position]] = kEmptyKey;
     grid.cell_of_point.assign(n, kNoCell);
     std::vector<std::uint32_t> counts;
     for (std::size_t i = 0; i < n; ++i) {
@@ -185,13 +196,19 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
         grid.cell_of_point[i] = cell;
         ++counts[cell];
     }
+    grid.sizes.assign(counts.begin(), counts.end());
+    for (const auto& [position, leader] : copies.left_out) {
+        const std::uint32_t cell = grid.cell_of_point[finite[leader]];
+        grid.cell_of_point[finite[position]] = cell;
+        ++grid.sizes[cell];
+    }
     grid.begin.resize(counts.size() + 1);
     grid.begin[0] = 0;
     for (std::size_t c = 0; c < counts.size(); ++c) grid.begin[c + 1] = grid.begin[c] + counts[c];
     grid.members.resize(grid.begin.back());
     std::vector<std::uint32_t> next(grid.begin.begin(), grid.begin.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
-        if (grid.cell_of_point[i] != kNoCell) grid.members[next[grid.cell_of_point[i]]++] = static_cast<std::uint32_t>(i);
+        if (point_keys[i] != kEmptyKey) grid.members[next[grid.cell_of_point[i]]++] = static_cast<std::uint32_t>(i);
 
     grid.boxes.resize(grid.keys.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.keys.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -259,7 +276,7 @@ std::vector<Indices> euclidean_clusters(const Points& points, const ClusteringPa
     std::vector<std::size_t> size(cells, 0);
     for (std::size_t c = 0; c < cells; ++c) {
         root[c] = sets.find(static_cast<std::uint32_t>(c));
-        size[root[c]] += grid.begin[c + 1] - grid.begin[c];
+        size[root[c]] += grid.sizes[c];
     }
     std::vector<std::uint32_t> cluster_of_root(cells, kNoCell);
     std::vector<std::uint32_t> kept_roots;

@@ -112,6 +112,43 @@ TEST(EuclideanClusters, MatchesBruteForceOnRandomBlobs) {
     }
 }
 
+TEST(EuclideanClusters, MatchesBruteForceWithDuplicatePoints) {
+    // Blobs, then 1 to 5 more copies of 300 of their points, shuffled so that copies come
+    // before their originals too; a NaN.
+    std::mt19937 random(12);
+    std::normal_distribution<float> spread(0.0f, 0.06f);
+    std::uniform_real_distribution<float> centre(-1.0f, 1.0f);
+    std::vector<Eigen::Vector3f> cloud;
+    for (int b = 0; b < 20; ++b) {
+        const Eigen::Vector3f c(centre(random), centre(random), centre(random));
+        for (int i = 0; i < 100; ++i) cloud.push_back(c + Eigen::Vector3f(spread(random), spread(random), spread(random)));
+    }
+    for (std::size_t i = 0; i < 300; ++i)
+        for (std::size_t c = 0; c <= i % 5; ++c) cloud.push_back(cloud[i * 6]);
+    cloud.emplace_back(kNaN, 0.0f, 0.0f);
+    std::shuffle(cloud.begin(), cloud.end(), random);
+    Points points(3, static_cast<Eigen::Index>(cloud.size()));
+    for (std::size_t i = 0; i < cloud.size(); ++i) points.col(static_cast<Eigen::Index>(i)) = cloud[i];
+    for (const float tolerance : {0.02f, 0.05f})
+        for (const std::size_t min_points : {std::size_t{1}, std::size_t{4}})
+            EXPECT_EQ(euclidean_clusters(points, {.tolerance = tolerance, .min_points = min_points}),
+                      brute_force_clusters(points, tolerance, min_points)) << tolerance << " " << min_points;
+}
+
+TEST(EuclideanClusters, PilesOfCopiesInNeighbouringCellsStayLinear) {
+    // 100,000 copies of P; beside its cell, 100,000 copies of R and one S, whose cell's box
+    // comes within 10 cm of P while R and S stay farther: testing copy against copy would be
+    // 10^10 distances.
+    Points points(3, 200001);
+    points.leftCols(100000).colwise() = Eigen::Vector3f(0.0f, 0.0285f, 0.0285f);
+    points.middleCols(100000, 100000).colwise() = Eigen::Vector3f(0.095f, 0.0f, 0.0f);
+    points.col(200000) = Eigen::Vector3f(0.095f, 0.057f, 0.057f);
+    Indices pile(100000), pile_and_s(100001);
+    std::iota(pile.begin(), pile.end(), 0u);
+    std::iota(pile_and_s.begin(), pile_and_s.end(), 100000u);
+    EXPECT_EQ(euclidean_clusters(points, {.tolerance = 0.1f, .min_points = 1}), (std::vector<Indices>{pile_and_s, pile}));
+}
+
 TEST(EuclideanClusters, SameResultOnOneAndTwoThreads) {
     std::mt19937 random(2);
     std::uniform_real_distribution<float> coordinate(0.0f, 4.0f);
