@@ -1,5 +1,6 @@
 #include "vpod/engine/segmentation.hpp"
 
+#include <limits>
 #include <numeric>
 
 namespace vpod {
@@ -10,6 +11,12 @@ SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config)
     segmented_of_input.resize(static_cast<std::size_t>(scan.cols()));
     std::iota(segmented_of_input.begin(), segmented_of_input.end(), 0u);
     Points points = scan;
+    // Far points become NaN points, which every step below skips.
+    for (Eigen::Index i = 0; i < points.cols(); ++i)
+        if (points.col(i).allFinite() && !(points.col(i).cwiseAbs().maxCoeff() <= kMaxCoordinate)) {
+            points.col(i).setConstant(std::numeric_limits<float>::quiet_NaN());
+            ++result.far_points;
+        }
     const auto keep = [&](const Indices& kept) {
         std::vector<std::uint32_t> position(static_cast<std::size_t>(points.cols()), kNotSegmented);
         for (std::size_t k = 0; k < kept.size(); ++k) position[kept[k]] = static_cast<std::uint32_t>(k);

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 namespace vpod {
 namespace {
@@ -74,6 +75,7 @@ std::optional<Plane> fit_plane(const Points& points, const Indices& members) {
 }  // namespace
 
 Indices above_ground(const Points& points, float min_z) {
+    if (!std::isfinite(min_z)) throw std::invalid_argument("above_ground: min_z must be finite, got " + std::to_string(min_z));
     Indices kept;
     for (Eigen::Index i = 0; i < points.cols(); ++i)
         if (points.col(i).allFinite() && points(2, i) >= min_z) kept.push_back(static_cast<std::uint32_t>(i));

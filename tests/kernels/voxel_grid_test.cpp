@@ -106,6 +106,23 @@ TEST(VoxelGrid, GridsPastSixtyFourBitsAreRefused) {
     EXPECT_THROW(voxel_grid(points, {.leaf_size = 1e-4f}), std::invalid_argument);
 }
 
+TEST(VoxelGrid, CoordinatesPastTheIntegerRangeAreRefusedNotWrapped) {
+    // Voxel indices up to 2^62 in magnitude work, even from -4e16 to 4e16 m at 1 cm (8e18
+    // voxels along x, near int64's end); strays past them (9.2e16 m, FLT_MAX sentinels) are a
+    // clear error, never a wrapped index.
+    Points near(3, 2);
+    near << -4e16f, 4e16f, 0.0f, 0.0f, 0.0f, 0.0f;
+    EXPECT_EQ(voxel_grid_labeled(near).voxel_of_point, (std::vector<std::uint32_t>{0, 1}));
+    for (const float far : {9.2e16f, -9.2e16f, std::numeric_limits<float>::max(), -std::numeric_limits<float>::max()}) {
+        Points points = Points::Zero(3, 3);
+        points(0, 1) = far;
+        EXPECT_THROW(voxel_grid(points), std::invalid_argument) << far;
+        points(0, 1) = 0.0f;
+        points(2, 2) = far;
+        EXPECT_THROW(voxel_grid_labeled(points), std::invalid_argument) << far;
+    }
+}
+
 TEST(VoxelGrid, BadLeafSizesAreRefused) {
     const Points points = random_cloud(10, 1.0f, 1);
     EXPECT_THROW(voxel_grid(points, {.leaf_size = 0.0f}), std::invalid_argument);

@@ -16,6 +16,12 @@
 
 namespace vpod {
 
+/// Points with a coordinate beyond this many metres from the origin are not physical (no laser
+/// reaches 10 km; drivers write FLT_MAX or wild values for "no return"): segment_scan drops them
+/// like NaN points. The bound also keeps every later grid within its limits (1 cm voxels and
+/// 10 cm cluster cells across the 20 km cube).
+inline constexpr float kMaxCoordinate = 1e4f;
+
 struct SegmentationConfig {
     /// Drops the strays a laser leaves at occlusion boundaries; nullopt skips it.
     std::optional<StatisticalOutlierParams> statistical_outliers = StatisticalOutlierParams{20, 2.0};
@@ -49,10 +55,12 @@ struct SegmentedScan {
     /// For every input column, the column of `points` it went to (its voxel's centroid), or
     /// kNotSegmented once a step dropped it: how results on `points` name input points.
     std::vector<std::uint32_t> segmented_of_input;
+    /// Input points dropped for a coordinate beyond kMaxCoordinate (NaN points not counted).
+    std::size_t far_points = 0;
 };
 
 /// Segments a scan. Deterministic for any thread count. Throws std::invalid_argument for
-/// invalid parameters.
+/// invalid parameters (e.g. a non-finite ground_z).
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config = {});
 
 }  // namespace vpod

@@ -12,7 +12,8 @@
 namespace vpod {
 
 /// Indices of the finite points with z >= min_z (a point exactly at min_z is kept; the CLI's
-/// "--ground-z Z" removes z < Z), ascending.
+/// "--ground-z Z" removes z < Z), ascending. Throws std::invalid_argument for a min_z that is
+/// not finite (NaN would remove every point).
 Indices above_ground(const Points& points, float min_z);
 
 struct GroundPlaneParams {
