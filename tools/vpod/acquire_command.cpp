@@ -3,12 +3,14 @@
 // manifest.json. `vpod acquire --list` lists the builtin types.
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
 #include "vpod/scanner/acquire.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -66,11 +68,12 @@ scanner::SceneObject object_from_options(const AcquireOptions& options, std::fil
         for (const std::string& param : options.params) {
             const std::size_t equals = param.find('=');
             if (equals == std::string::npos) throw CLI::ValidationError("--param", "expected NAME=VALUE, got " + param);
-            try {
-                spec["params"][param.substr(0, equals)] = std::stod(param.substr(equals + 1));
-            } catch (const std::exception&) {
-                throw CLI::ValidationError("--param", "not a number: " + param);
-            }
+            const std::string text = param.substr(equals + 1);
+            double value = 0;
+            const auto [stop, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+            if (error != std::errc() || stop != text.data() + text.size() || !std::isfinite(value))
+                throw CLI::ValidationError("--param", "not a finite number: " + param);
+            spec["params"][param.substr(0, equals)] = value;
         }
     } else {
         if (options.object_class.empty()) throw CLI::ValidationError("--class", "is required with --mesh");
@@ -150,13 +153,15 @@ void add_acquire_command(CLI::App& app) {
     command->add_option("--param", options->params, "Builtin parameter NAME=VALUE (repeatable)");
     command->add_option("--mesh", options->mesh, "OBJ or PLY mesh file");
     command->add_option("--up", options->up, "Mesh axis that points up: x, y, z, -x, -y, -z (default z)");
-    command->add_option("--scale", options->scale, "Mesh unit factor (0.01 for centimetres)")->check(CLI::PositiveNumber);
-    command->add_option("--height-m", options->height_m, "Scale the mesh to this height in metres")->check(CLI::PositiveNumber);
+    command->add_option("--scale", options->scale, "Mesh unit factor (0.01 for centimetres)")
+        ->check(CLI::PositiveNumber)->check(kFinite);
+    command->add_option("--height-m", options->height_m, "Scale the mesh to this height in metres")
+        ->check(CLI::PositiveNumber)->check(kFinite);
     command->add_option("--origin", options->origin, "Mesh origin: base_center (default), centroid, keep");
     command->add_option("--object", options->object, "Object spec JSON, e.g. data/reference/chair.json");
     command->add_option("--class", options->object_class, "chair, table or other (default: the builtin's or the spec's)");
     command->add_option("--name", options->name, "Name in the file names (default: type, mesh or spec file stem)");
-    command->add_option("--seed", options->seed, "Scanner seed")->capture_default_str();
+    command->add_option("--seed", options->seed, "Scanner seed")->capture_default_str()->check(whole_number<std::uint64_t>());
     command->add_option("--out", options->out, "Output folder");
     command->callback([options] { run_acquire(*options); });
 }

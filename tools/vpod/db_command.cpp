@@ -4,6 +4,7 @@
 // (data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/model_database.hpp"
@@ -243,19 +244,21 @@ void add_db_command(CLI::App& app) {
     b->add_flag("--default", build->use_default, "Acquire the reference chair and table (7 x 16 views each) and build");
     b->add_option("--reference", build->reference, "Folder with chair.json and table.json for --default")
         ->capture_default_str();
-    b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")->capture_default_str();
+    b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")
+        ->capture_default_str()->check(whole_number<std::uint64_t>());
     b->add_option("--out", build->out, "Database file to write")->required();
     b->add_option("--step", build->config.partial.step_m, "Cut step s in metres")->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--min-extent", build->config.partial.min_extent_m, "Lower end of t: no cut leaves less (m)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
     b->add_option("--max-extent", build->config.partial.max_extent_m, "Upper end of t: cutting stops within it (m)")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--normal-radius", build->config.normal_radius_m, "Normal estimation radius for the VFHs (m)")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--leaf", build->leaf_m, "Voxel grid leaf applied to each view first (m); 0 keeps every point")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
-    b->add_option("--min-points", build->config.min_points, "Leave out cuts with fewer points")->capture_default_str();
+        ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
+    b->add_option("--min-points", build->config.min_points, "Leave out cuts with fewer points")->capture_default_str()
+        ->check(whole_number<std::size_t>());
     b->callback([build] { run_build(*build); });
 
     auto info = std::make_shared<DbInfoOptions>();

@@ -2,6 +2,7 @@
 // clustering stage on a scan, with the prefilter's verdict on every cluster.
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/engine/segmentation.hpp"
 #include "vpod/io/atomic_file.hpp"
@@ -41,7 +42,7 @@ nlohmann::json clusters_json(const SegmentedScan& scan) {
                             {"bbox_max", vector_json(cluster.box.max())},
                             {"prefilter", prefilter_reason(cluster.verdict)}});
     }
-    return {{"clusters", clusters}};
+    return {{"clusters", clusters}, {"far_points", scan.far_points}};
 }
 
 /// The segmented points with a label field: cluster id, 0 for points in no cluster.
@@ -56,8 +57,11 @@ PointCloud labeled_cloud(const SegmentedScan& scan, const Viewpoint& viewpoint) 
 }
 
 void run_segment(SegmentOptions& options) {
-    const PointCloud scan = read_cloud(options.input);
     SegmentationConfig& config = options.config;
+    if (config.clustering.min_points > config.clustering.max_points)
+        throw CLI::ValidationError("--min-points", "must not exceed --max-points (" +
+                                                       std::to_string(config.clustering.max_points) + ")");
+    const PointCloud scan = read_cloud(options.input);
     config.voxel_grid = options.leaf > 0 ? std::optional(VoxelGridParams{options.leaf, 1}) : std::nullopt;
     config.statistical_outliers =
         options.sor_k > 0 ? std::optional(StatisticalOutlierParams{options.sor_k, options.sor_std}) : std::nullopt;
@@ -76,7 +80,10 @@ void run_segment(SegmentOptions& options) {
     std::size_t kept = 0;
     for (const SegmentedCluster& cluster : segmented.clusters) kept += cluster.verdict == PrefilterVerdict::Kept;
     std::cout << segmented.clusters.size() << " clusters (" << kept << " kept by the prefilter) from "
-              << segmented.points.cols() << " of " << scan.size() << " points; wrote " << options.out_json << "\n";
+              << segmented.points.cols() << " of " << scan.size() << " points";
+    if (segmented.far_points > 0)
+        std::cout << " (" << segmented.far_points << " dropped beyond " << kMaxCoordinate << " m)";
+    std::cout << "; wrote " << options.out_json << "\n";
 }
 
 }  // namespace
@@ -89,15 +96,19 @@ void add_segment_command(CLI::App& app) {
     command->add_option("--out-json", options->out_json, "Clusters as JSON")->required();
     command->add_option("--out-cloud", options->out_cloud, "Segmented points with a label field (cluster id, 0 = none)");
     command->add_option("--leaf", options->leaf, "Voxel grid leaf in metres (0: no downsampling)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
     command->add_option("--tolerance", options->config.clustering.tolerance, "Clustering distance in metres")
-        ->capture_default_str()->check(CLI::PositiveNumber);
-    command->add_option("--min-points", options->config.clustering.min_points, "Smallest cluster")->capture_default_str();
-    command->add_option("--max-points", options->config.clustering.max_points, "Largest cluster");
+        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
+    command->add_option("--min-points", options->config.clustering.min_points, "Smallest cluster")
+        ->capture_default_str()->check(whole_number<std::size_t>());
+    command->add_option("--max-points", options->config.clustering.max_points, "Largest cluster")
+        ->check(whole_number<std::size_t>());
     command->add_option("--ground-z", options->config.ground_z, "Points with z below this are removed as floor")
-        ->capture_default_str();
-    command->add_option("--sor-k", options->sor_k, "Statistical outlier removal neighbours (0: off)")->capture_default_str();
-    command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")->capture_default_str();
+        ->capture_default_str()->check(kFinite);
+    command->add_option("--sor-k", options->sor_k, "Statistical outlier removal neighbours (0: off)")
+        ->capture_default_str()->check(whole_number<std::uint32_t>())->check(CLI::Range(0u, kMaxMeanK));
+    command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")
+        ->capture_default_str()->check(kFinite);
     command->callback([options] { run_segment(*options); });
 }
 

@@ -2,6 +2,7 @@
 // set, each as office_NN.json plus its scan (office_NN.pcd) and ground truth (office_NN.gt.json).
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/error.hpp"
@@ -57,8 +58,10 @@ void add_synth_command(CLI::App& app) {
     auto options = std::make_shared<SynthOptions>();
     CLI::App* office = synth->add_subcommand(
         "office", "Random office scenes: walls with a door, chairs (some under or behind tables), tables, clutter");
-    office->add_option("--count", options->count, "Number of scenes")->capture_default_str()->check(CLI::Range(1, 10000));
-    office->add_option("--seed", options->seed, "Seed of the set; scene i uses a seed derived from it")->capture_default_str();
+    office->add_option("--count", options->count, "Number of scenes")->capture_default_str()
+        ->check(whole_number<int>())->check(CLI::Range(1, 10000));
+    office->add_option("--seed", options->seed, "Seed of the set; scene i uses a seed derived from it")
+        ->capture_default_str()->check(whole_number<std::uint64_t>());
     office->add_option("--out", options->out, "Folder for office_NN.json, .pcd and .gt.json")->required();
     office->add_flag("--json-only", options->json_only, "Write the scene files only, no scans");
     office->callback([options] { run_synth_office(*options); });

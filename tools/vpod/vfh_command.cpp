@@ -1,6 +1,7 @@
 // vpod vfh IN --out vfh.csv: the 308-bin Viewpoint Feature Histogram of one cluster's cloud.
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -71,14 +72,14 @@ void add_vfh_command(CLI::App& app) {
     command->add_option("IN", options->input, "The cluster's points (PCD, PLY or XYZ)")->required();
     command->add_option("--out", options->output, "CSV file: 308 values on one line")->required();
     auto* radius = command->add_option("--normal-radius", options->normal_radius, "Normals from neighbours within R metres")
-                       ->capture_default_str()->check(CLI::PositiveNumber);
+                       ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     auto* k = command->add_option("--normal-k", options->normal_k, "Normals from the K nearest neighbours")
-                  ->check(CLI::PositiveNumber);
+                  ->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{1}, kMaxNormalNeighbors));
     radius->excludes(k);
     command->add_flag("--use-file-normals", options->use_file_normals, "Use the file's normal_x/y/z")
         ->excludes(radius)->excludes(k);
     command->add_option("--viewpoint", options->viewpoint, "Sensor position X Y Z (default: the file's VIEWPOINT)")
-        ->expected(3);
+        ->expected(3)->check(kFinite);
     command->callback([options] { run_vfh(*options); });
 }
 

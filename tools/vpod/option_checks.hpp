@@ -1,0 +1,47 @@
+#pragma once
+// Validators for numeric options that CLI11's own checks let through: CLI::PositiveNumber and
+// CLI::Range pass NaN (every comparison with it is false) and infinity, and CLI11 reads "-1"
+// or 2^64 into an unsigned option as 2^64 - 1 (strtoull's wrap-around and clamp). A refused
+// value is a usage error (exit status 1) whose message names the option.
+
+#include <CLI/CLI.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace vpod::cli {
+
+/// A number that is neither NaN nor infinite, nor beyond float's range (which would make the
+/// float options infinite).
+inline const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+        double value = 0;
+        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
+        const char* end = text.data() + text.size();
+        const auto [stop, error] = std::from_chars(begin, end, value);
+        if (error == std::errc::result_out_of_range ||
+            (error == std::errc() && std::abs(value) > std::numeric_limits<float>::max()))
+            return "value " + text + " is out of range";
+        if (error == std::errc() && stop == end && !std::isfinite(value)) return "value " + text + " is not finite";
+        return {};  // not a number at all: CLI11's conversion says so
+    },
+    "FINITE", "finite");
+
+/// A whole number in decimal digits that fits T: no sign, exponent or wrap-around.
+template <class T>
+CLI::Validator whole_number() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            T value{};
+            const char* end = text.data() + text.size();
+            const auto [stop, error] = std::from_chars(text.data(), end, value);
+            if (text.empty() || text[0] < '0' || text[0] > '9' || error != std::errc() || stop != end)
+                return "value " + text + " is not a whole number from 0 to " + std::to_string(std::numeric_limits<T>::max());
+            return {};
+        },
+        "UINT", "whole number");
+}
+
+}  // namespace vpod::cli
