@@ -37,9 +37,8 @@ TEST(SegmentScan, FarPointsAreDroppedAndCounted) {
     config.clustering.min_points = 1;
     const SegmentedScan segmented = segment_scan(scan, config);
     EXPECT_EQ(segmented.far_points, 5u);
-    for (Eigen::Index i = 2000; i < 2007; ++i) {
-        if (i != 2005) EXPECT_EQ(segmented.segmented_of_input[static_cast<std::size_t>(i)], kNotSegmented) << i;
-    }
+    for (const std::size_t i : {2000u, 2001u, 2002u, 2003u, 2004u, 2006u})
+        EXPECT_EQ(segmented.segmented_of_input[i], kNotSegmented) << i;
     // The point at the bound is kept (a cluster of its own), the box is one cluster.
     ASSERT_EQ(segmented.clusters.size(), 2u);
     EXPECT_EQ(segmented.clusters[1].indices.size(), 1u);

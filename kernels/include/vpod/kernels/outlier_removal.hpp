@@ -37,7 +37,8 @@ struct RadiusOutlierParams {
 
 /// Kept indices. Fewer than two valid points: all valid points are kept (no statistics).
 /// Throws std::invalid_argument for mean_k outside [1, kMaxMeanK] or a non-finite
-/// std_multiplier. Both filters stay near-linear on exact duplicate points (see duplicates.hpp).
+/// std_multiplier. Exact duplicate points are searched once, so both filters stay near-linear
+/// however many copies of a point a cloud holds.
 Indices statistical_outlier_removal(const Points& points, const StatisticalOutlierParams& params = {});
 
 /// Kept indices. Throws std::invalid_argument for radius <= 0 or not finite.
