@@ -15,6 +15,7 @@ void validate_feature_recipe(const FeatureRecipe& recipe) {
         fail("the voxel leaf must be finite and > 0");
     if (recipe.normal_k == 0 && !(recipe.normal_radius_m > 0 && std::isfinite(recipe.normal_radius_m)))
         fail("the normal radius must be finite and > 0");
+    if (recipe.normal_k > kMaxNormalNeighbors) fail("normal_k must be at most kMaxNormalNeighbors");
     if (recipe.min_points < 2) fail("min_points must be >= 2");
 }
 

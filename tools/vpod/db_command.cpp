@@ -5,10 +5,12 @@
 
 #include "commands.hpp"
 #include "detector_options.hpp"
+#include "option_checks.hpp"
 #include "output_paths.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/model_database.hpp"
+#include "vpod/kernels/normals.hpp"
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
@@ -239,24 +241,25 @@ void add_db_command(CLI::App& app) {
     b->add_flag("--default", build->use_default, "Acquire the reference chair and table (7 x 16 views each) and build");
     b->add_option("--reference", build->reference, "Folder with chair.json and table.json for --default")
         ->capture_default_str();
-    b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")->capture_default_str();
+    b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")
+        ->capture_default_str()->check(whole_number<std::uint64_t>());
     b->add_option("--out", build->out, "Database file to write")->required();
     b->add_option("--step", build->config.partial.step_m, "Cut step s in metres")->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--min-extent", build->config.partial.min_extent_m, "Lower end of t: no cut leaves less (m)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
     b->add_option("--max-extent", build->config.partial.max_extent_m, "Upper end of t: cutting stops within it (m)")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--normal-radius", build->config.features.normal_radius_m, "Normal estimation radius for the VFHs (m)")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--normal-k", build->config.features.normal_k,
                   "Normals from the k nearest points instead of a radius (0: the radius)")
-        ->capture_default_str()->check(CLI::Range(std::size_t{0}, std::size_t{1000}));
+        ->capture_default_str()->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{0}, kMaxNormalNeighbors));
     b->add_option("--leaf", build->leaf_m, "Voxel grid leaf applied to each view first (m); 0 keeps every point")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
     b->add_option("--min-points", build->config.features.min_points,
                   "Leave out cuts with fewer points (or points with a normal)")
-        ->capture_default_str()->check(CLI::Range(std::size_t{2}, std::size_t{1} << 32));
+        ->capture_default_str()->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{2}, std::size_t{1} << 32));
     b->callback([build] { run_build(*build); });
 
     auto info = std::make_shared<DbInfoOptions>();

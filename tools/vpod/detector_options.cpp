@@ -1,4 +1,5 @@
 #include "detector_options.hpp"
+#include "option_checks.hpp"
 
 #include "vpod/engine/database_file.hpp"
 
@@ -21,17 +22,6 @@ json optional_grid_json(const std::optional<VoxelGridParams>& grid) {
 
 }  // namespace
 
-const CLI::Validator& finite_number() {
-    static const CLI::Validator validator(
-        [](std::string& text) {
-            double value = 0;
-            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value)) return std::string("not a finite number: ") + text;
-            return std::string();
-        },
-        "FINITE");
-    return validator;
-}
-
 void add_detector_options(CLI::App& command, DetectorOptions& options) {
     DetectorConfig& c = options.config;
     const auto number = [&](const char* name, auto& value, const char* help, const char* group) {
@@ -39,65 +29,69 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
     };
     const char* segment = "Detector: segmentation";
     number("--ground-z", c.segmentation.ground_z, "Points below this z are floor (world frame, floor at z = 0)", segment)
-        ->check(finite_number());
+        ->check(kFinite);
     number("--cluster-tolerance", c.segmentation.clustering.tolerance, "Largest gap inside a cluster (m)", segment)
-        ->check(finite_number() & CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
     number("--min-cluster-points", c.segmentation.clustering.min_points, "Smallest cluster kept", segment)
-        ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 32));
+        ->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{1}, std::size_t{1} << 32));
     command.add_option("--max-cluster-points", c.segmentation.clustering.max_points, "Largest cluster kept (default: any)")
         ->group(segment)
-        ->check(CLI::PositiveNumber);
+        ->check(whole_number<std::size_t>() & CLI::PositiveNumber);
     number("--outlier-radius", options.outlier_radius, "Stray filter: neighbours counted within this radius (m)", segment)
-        ->check(finite_number() & CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
     number("--outlier-neighbours", options.outlier_neighbours,
            "Stray filter: a point needs this many others within the radius (0: no filter)", segment)
-        ->check(CLI::Range(0, 1000));
+        ->check(whole_number<std::uint32_t>())->check(CLI::Range(0, 1000));
     number("--prefilter-min-extent", c.segmentation.prefilter.min_extent,
            "Clusters whose largest side is smaller are dropped (m)", segment)
-        ->check(finite_number() & CLI::NonNegativeNumber);
+        ->check(kFinite & CLI::NonNegativeNumber);
     number("--prefilter-max-extent", c.segmentation.prefilter.max_extent,
            "Clusters with a side larger than this are dropped (m)", segment)
-        ->check(finite_number() & CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
     number("--prefilter-max-bottom", c.segmentation.prefilter.max_bottom_above_floor,
            "Clusters starting higher above the floor are dropped (m)", segment)
-        ->check(finite_number() & CLI::NonNegativeNumber);
+        ->check(kFinite & CLI::NonNegativeNumber);
 
     const char* retrieve = "Detector: retrieval";
     number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest VFHs", retrieve)
-        ->check(CLI::Range(std::size_t{1}, kMaxTopK));
+        ->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{1}, kMaxTopK));
     number("--max-vfh-distance", c.retrieval.max_vfh_distance, "Candidates farther (chi-squared) are dropped", retrieve)
         ->check(CLI::NonNegativeNumber);
 
     const char* align = "Detector: alignment";
     IcpParams& icp = c.verification.alignment.icp;
     number("--icp-max-distance", icp.max_correspondence_distance, "ICP correspondence distance (m)", align)
-        ->check(finite_number() & CLI::PositiveNumber);
-    number("--icp-iterations", icp.max_iterations, "ICP iterations at most", align)->check(CLI::Range(0, 10000));
-    number("--icp-points", icp.max_source_points, "Model points ICP aligns", align)->check(CLI::Range(3, 1000000));
-    number("--icp-coarse-points", icp.coarse_source_points, "Of those, the points of ICP's coarse phase", align)
+        ->check(kFinite & CLI::PositiveNumber);
+    number("--icp-iterations", icp.max_iterations, "ICP iterations at most", align)
+        ->check(whole_number<std::uint32_t>())
+        ->check(CLI::Range(0, 10000));
+    number("--icp-points", icp.max_source_points, "Model points ICP aligns", align)
+        ->check(whole_number<std::uint32_t>())
         ->check(CLI::Range(3, 1000000));
+    number("--icp-coarse-points", icp.coarse_source_points, "Of those, the points of ICP's coarse phase", align)
+        ->check(whole_number<std::uint32_t>())->check(CLI::Range(3, 1000000));
     number("--max-tilt-deg", c.verification.alignment.max_tilt_deg, "Candidates tilted further from upright are rejected",
            align)
-        ->check(CLI::Range(0.0, 180.0));
+        ->check(kFinite & CLI::Range(0.0, 180.0));
     number("--max-floor-offset", c.verification.alignment.max_floor_offset,
            "Candidates moved further up or down are rejected (m)", align)
-        ->check(finite_number() & CLI::NonNegativeNumber);
+        ->check(kFinite & CLI::NonNegativeNumber);
 
     const char* verify = "Detector: occlusion and scoring";
     number("--occlusion-cone-deg", c.verification.occlusion.cone_half_angle_deg, "Line-of-sight cone half-angle", verify)
-        ->check(CLI::Range(1e-3, 10.0));
+        ->check(kFinite & CLI::Range(1e-3, 10.0));
     number("--occlusion-gap", c.verification.occlusion.min_gap, "An occluder must be this much nearer (m)", verify)
-        ->check(finite_number() & CLI::NonNegativeNumber);
+        ->check(kFinite & CLI::NonNegativeNumber);
     number("--score-radius", c.verification.score_radius, "A model point matches a scan point this near (m)", verify)
-        ->check(finite_number() & CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
 
     const char* decide = "Detector: decision";
-    number("--min-score", c.decision.min_score, "One-way score to verify", decide)->check(CLI::Range(0.0, 1.0));
+    number("--min-score", c.decision.min_score, "One-way score to verify", decide)->check(kFinite & CLI::Range(0.0, 1.0));
     number("--min-two-way-score", c.decision.min_two_way_score, "Two-way score to verify", decide)
-        ->check(CLI::Range(0.0, 1.0));
+        ->check(kFinite & CLI::Range(0.0, 1.0));
     command.add_flag("--one-way", options.one_way, "Verify on the one-way score alone (the paper's)")->group(decide);
     number("--min-evidence", c.decision.min_evidence, "Unoccluded model points needed to verify", decide)
-        ->check(CLI::Range(0u, 1u << 30));
+        ->check(whole_number<std::uint32_t>())->check(CLI::Range(0u, 1u << 30));
     add_threads_option(command, c.threads);
 }
 
@@ -187,6 +181,7 @@ std::string evaluation_fingerprint(const DetectorConfig& config, std::uint64_t d
 void add_threads_option(CLI::App& command, std::size_t& threads) {
     command.add_option("--threads", threads, "Worker threads (0: all cores)")
         ->capture_default_str()
+        ->check(whole_number<std::size_t>())
         ->check(CLI::Range(std::size_t{0}, kMaxDetectorThreads));
 }
 

@@ -45,7 +45,4 @@ void add_threads_option(CLI::App& command, std::size_t& threads);
 /// Runs `work` on `threads` oneTBB worker threads (0: all cores).
 void run_with_threads(std::size_t threads, const std::function<void()>& work);
 
-/// A CLI11 validator refusing NaN and infinities, which the number parser accepts.
-const CLI::Validator& finite_number();
-
 }  // namespace vpod::cli

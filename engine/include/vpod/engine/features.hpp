@@ -49,7 +49,8 @@ struct FeatureRecipe {
 };
 
 /// Throws std::invalid_argument naming the field: a leaf that is not finite and > 0, a radius
-/// that is not finite and > 0 (when normal_k is 0), min_points < 2.
+/// that is not finite and > 0 (when normal_k is 0), normal_k above kMaxNormalNeighbors,
+/// min_points < 2.
 void validate_feature_recipe(const FeatureRecipe& recipe);
 
 /// The VFH of points.col(i) for i in `indices`, seen from `viewpoint`, or nullopt when fewer
