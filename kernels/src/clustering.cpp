@@ -148,17 +148,16 @@ struct CellGrid {
     std::vector<std::uint32_t> cell_of_point;  // kNoCell for invalid points
 };
 
+/// Points in one cell beyond which the exact copies among them are collapsed: a surface at any
+/// density a laser reaches leaves far fewer in a cell of the tolerance / sqrt(3).
+constexpr std::uint32_t kCrowdedCell = 1024;
+
 CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
     const std::size_t n = static_cast<std::size_t>(points.cols());
     Eigen::Array3d lowest = Eigen::Array3d::Constant(std::numeric_limits<double>::infinity());
     for (std::size_t i = 0; i < n; ++i)
         if (points.col(static_cast<Eigen::Index>(i)).allFinite())
             lowest = lowest.min(points.col(static_cast<Eigen::Index>(i)).cast<double>().array());
-
-    std::vector<std::uint32_t> finite;
-    for (std::size_t i = 0; i < n; ++i)
-        if (points.col(static_cast<Eigen::Index>(i)).allFinite()) finite.push_back(static_cast<std::uint32_t>(i));
-    const detail::DuplicateCopies copies = detail::cap_duplicates(points, finite, 1);
 
     CellGrid grid;
     std::vector<std::uint64_t> point_keys(n, kEmptyKey);
@@ -183,7 +182,6 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
         throw std::invalid_argument("euclidean_clusters: the cloud spans more than 2^21 cells of tolerance/sqrt(3) "
                                     "along an axis; split it or use a larger tolerance");
 
-    for (const auto& [position, leader] : copies.left_out) point_keys[finite[position]] = kEmptyKey;
     grid.cell_of_point.assign(n, kNoCell);
     std::vector<std::uint32_t> counts;
     for (std::size_t i = 0; i < n; ++i) {
@@ -197,10 +195,17 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
         ++counts[cell];
     }
     grid.sizes.assign(counts.begin(), counts.end());
-    for (const auto& [position, leader] : copies.left_out) {
-        const std::uint32_t cell = grid.cell_of_point[finite[leader]];
-        grid.cell_of_point[finite[position]] = cell;
-        ++grid.sizes[cell];
+    // Only a crowded cell can make the link tests quadratic, and only exact copies crowd a cell
+    // of tolerance / sqrt(3) that much, so the search for them runs only then. A copy left out
+    // has a smaller-index first copy in its cell, so the cells' numbering stays as it is.
+    if (!counts.empty() && *std::max_element(counts.begin(), counts.end()) > kCrowdedCell) {
+        std::vector<std::uint32_t> finite;
+        for (std::size_t i = 0; i < n; ++i)
+            if (point_keys[i] != kEmptyKey) finite.push_back(static_cast<std::uint32_t>(i));
+        for (const auto& [position, leader] : detail::cap_duplicates(points, finite, 1).left_out) {
+            point_keys[finite[position]] = kEmptyKey;
+            --counts[grid.cell_of_point[finite[position]]];
+        }
     }
     grid.begin.resize(counts.size() + 1);
     grid.begin[0] = 0;
