@@ -149,6 +149,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     const SegmentedScan segmented = segment_scan(input, config_.segmentation);
     result.clusters_found = segmented.clusters.size();
     result.segmented_points = static_cast<std::size_t>(segmented.points.cols());
+    result.far_points = segmented.far_points;
     result.detections = reported_clusters(segmented, config_.report_prefiltered);
     result.timing.segmentation_ms = ms_since(start);
     const std::size_t n = result.detections.size();

@@ -8,11 +8,13 @@
 
 #include "vpod/detector_options.hpp"
 #include "vpod/engine/database_file.hpp"
+#include "vpod/io/cloud_io.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -215,6 +217,74 @@ TEST_F(DetectorOptionsCli, DetectWarnsOfAFloorNotAtZeroASensorInAClusterAndAnoth
     // The other scan's ground truth.
     result = run("detect " + scan + out + " --truth " + (dir_ / "scans" / "chair_and_board.gt.json").string());
     EXPECT_NE(result.err.find("is it this scan's ground truth?"), std::string::npos) << result.err;
+}
+
+TEST_F(DetectorOptionsCli, FarPointsAreCountedAndFarCoordinatesRecentredNotRounded) {
+    const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
+    ASSERT_EQ(run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "plain.json").string()).status, 0);
+    const json plain = json::parse(slurp(dir_ / "plain.json"));
+    EXPECT_EQ(plain.at("far_points"), 0);
+
+    // Three FLT_MAX sentinels of a driver: dropped and counted, the answer otherwise the same.
+    PointCloud cloud = read_cloud(scan);
+    PointCloud sentinels = PointCloud::unorganized(cloud.size() + 3);
+    sentinels.points.leftCols(cloud.points.cols()) = cloud.points;
+    sentinels.points.rightCols(3).setConstant(std::numeric_limits<float>::max());
+    sentinels.viewpoint = cloud.viewpoint;
+    write_cloud(dir_ / "sentinels.pcd", sentinels, CloudFormat::PcdBinary);
+    ASSERT_EQ(run("detect " + (dir_ / "sentinels.pcd").string() + " --db " + db_ + " --out " + (dir_ / "s.json").string()).status, 0);
+    const json with_sentinels = json::parse(slurp(dir_ / "s.json"));
+    EXPECT_EQ(with_sentinels.at("far_points"), 3);
+    ASSERT_EQ(with_sentinels.at("detections").size(), plain.at("detections").size());
+    for (std::size_t d = 0; d < plain.at("detections").size(); ++d)
+        EXPECT_EQ(with_sentinels["detections"][d].at("class"), plain["detections"][d].at("class"));
+
+    // The same scan in UTM-sized double coordinates: recentred on reading, found as before, and
+    // the offset reported beside the poses.
+    PointCloud utm = cloud;
+    utm.label.clear();
+    utm.origin_offset = Eigen::Vector3d(512000, 5400000, 0);
+    write_cloud(dir_ / "utm.pcd", utm, CloudFormat::PcdBinary);
+    ASSERT_EQ(run("detect " + (dir_ / "utm.pcd").string() + " --db " + db_ + " --out " + (dir_ / "u.json").string()).status, 0);
+    const json recentred = json::parse(slurp(dir_ / "u.json"));
+    // Poses + the reported offset are the file's coordinates: the original ones + the UTM shift.
+    const json offset = recentred.at("origin_offset");
+    const Eigen::Vector3d shift(512000, 5400000, 0);
+    for (int a = 0; a < 3; ++a)
+        EXPECT_NEAR(recentred["sensor_pose"][4 * a + 3].get<double>() + offset[a].get<double>(),
+                    plain["sensor_pose"][4 * a + 3].get<double>() + shift[a], 1e-3);
+    ASSERT_EQ(recentred.at("detections").size(), plain.at("detections").size());
+    for (std::size_t d = 0; d < plain.at("detections").size(); ++d) {
+        const json& a = recentred["detections"][d];
+        const json& b = plain["detections"][d];
+        EXPECT_EQ(a.at("class"), b.at("class"));
+        EXPECT_EQ(a.at("model"), b.at("model"));
+        if (a.at("pose").is_null()) continue;
+        for (int axis = 0; axis < 3; ++axis)
+            EXPECT_NEAR(a["pose"][4 * axis + 3].get<double>() + offset[axis].get<double>(),
+                        b["pose"][4 * axis + 3].get<double>() + shift[axis], 0.02);
+    }
+}
+
+TEST_F(DetectorOptionsCli, EveryComputingCommandTakesThreadsAndAnswersTheSameOnAny) {
+    const std::string scan = (dir_ / "scans" / "chair_and_board.pcd").string();
+    for (const char* threads : {"1", "2"})
+        ASSERT_EQ(run("segment " + scan + " --out-json " + (dir_ / ("seg" + std::string(threads) + ".json")).string() +
+                      " --threads " + threads)
+                      .status,
+                  0);
+    EXPECT_EQ(slurp(dir_ / "seg1.json"), slurp(dir_ / "seg2.json"));
+    for (const std::string& command :
+         {"segment " + scan + " --out-json " + (dir_ / "x.json").string(), "vfh " + scan + " --out " + (dir_ / "x.csv").string(),
+          "scan " + (dir_ / "far_chair.json").string() + " --out " + (dir_ / "x.pcd").string(),
+          "synth office --count 1 --seed 3 --json-only --out " + (dir_ / "synth").string(),
+          std::string("acquire --list"), "db build --models " + (dir_ / "nowhere").string() + " --out " + (dir_ / "x.vpod").string()}) {
+        const test::RunResult refused = run(command + " --threads -1");
+        EXPECT_EQ(refused.status, 1) << command;
+        EXPECT_NE((refused.err + refused.out).find("--threads"), std::string::npos) << command << ": " << refused.err;
+    }
+    EXPECT_EQ(run("scan " + (dir_ / "far_chair.json").string() + " --out " + (dir_ / "one.pcd").string() + " --threads 1").status, 0);
+    EXPECT_EQ(slurp(dir_ / "one.pcd"), slurp(dir_ / "scans" / "far_chair.pcd"));
 }
 
 }  // namespace

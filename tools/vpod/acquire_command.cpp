@@ -3,20 +3,20 @@
 // manifest.json. `vpod acquire --list` lists the builtin types.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "option_checks.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
 #include "vpod/io/error.hpp"
+#include "vpod/io/json_text.hpp"
 #include "vpod/scanner/acquire.hpp"
 
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -48,16 +48,7 @@ scanner::SceneObject object_from_options(const AcquireOptions& options, std::fil
     if (options.out.empty()) throw CLI::ValidationError("acquire", "--out is required");
     if (!options.object.empty()) {
         file = options.object;
-        std::ifstream in(file, std::ios::binary);
-        if (!in) throw IoError(file, "cannot open");
-        std::stringstream text;
-        text << in.rdbuf();
-        nlohmann::json spec;
-        try {
-            spec = nlohmann::json::parse(text.str());
-        } catch (const nlohmann::json::parse_error& error) {
-            throw IoError(file, std::string("not valid JSON: ") + error.what());
-        }
+        nlohmann::json spec = read_json_file<nlohmann::json>(file);
         if (!options.object_class.empty() && spec.is_object()) spec["class"] = options.object_class;
         return scanner::parse_object_spec(spec, file);
     }
@@ -138,7 +129,8 @@ void run_acquire(const AcquireOptions& options) {
     std::filesystem::create_directories(dir, error);
     if (error) throw IoError(dir, "cannot create the folder: " + error.message());
     for (std::size_t i = 0; i < views.size(); ++i) write_file_atomically(dir / scans[i]["file"].get<std::string>(), encoded[i]);
-    write_file_atomically(dir / "manifest.json", manifest.dump(2) + "\n");
+    write_file_atomically(dir / "manifest.json",
+                          manifest.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     std::cout << "wrote " << views.size() << " scans of " << name << " and manifest.json to " << dir.string() << "\n";
 }
 
@@ -163,7 +155,7 @@ void add_acquire_command(CLI::App& app) {
     command->add_option("--name", options->name, "Name in the file names (default: type, mesh or spec file stem)");
     command->add_option("--seed", options->seed, "Scanner seed")->capture_default_str()->check(whole_number<std::uint64_t>());
     command->add_option("--out", options->out, "Output folder");
-    command->callback([options] { run_acquire(*options); });
+    threaded_callback(*command, [options] { run_acquire(*options); });
 }
 
 }  // namespace vpod::cli

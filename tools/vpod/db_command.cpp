@@ -260,7 +260,7 @@ void add_db_command(CLI::App& app) {
     b->add_option("--min-points", build->config.features.min_points,
                   "Leave out cuts with fewer points (or points with a normal)")
         ->capture_default_str()->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{2}, std::size_t{1} << 32));
-    b->callback([build] { run_build(*build); });
+    threaded_callback(*b, [build] { run_build(*build); });
 
     auto info = std::make_shared<DbInfoOptions>();
     CLI::App* i = db->add_subcommand("info", "Classes, counts per class and cut kind, size and parameters");

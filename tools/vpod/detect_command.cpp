@@ -50,7 +50,8 @@ Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& sc
     const std::vector<double>& v = options.sensor_pose;
     if (!v.empty()) {
         if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
-        origin = {v[0], v[1], v[2]};
+        // Given in the file's coordinates; the points were recentred by origin_offset on reading.
+        origin = Eigen::Vector3d(v[0], v[1], v[2]) - scan.origin_offset;
         if (v.size() == 7) orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
     }
     if (!(orientation.norm() > 0)) throw CLI::ValidationError("--sensor-pose", "the orientation quaternion is zero");
@@ -63,8 +64,10 @@ Points mapped_model(const Detector& detector, const Candidate& candidate) {
     return (candidate.pose.topLeftCorner<3, 3>() * points).colwise() + candidate.pose.topRightCorner<3, 1>();
 }
 
+/// Poses and positions are in the scan's frame less `scan_offset` (PointCloud::origin_offset,
+/// zero unless the reader recentred far double coordinates): float keeps millimetres there.
 json detections_json(const DetectOptions& options, const Detector& detector, const DetectionResult& result,
-                     const Eigen::Isometry3f& pose) {
+                     const Eigen::Isometry3f& pose, const Eigen::Vector3d& scan_offset) {
     json detections = json::array();
     for (const Detection& detection : result.detections)
         detections.push_back(detection_json(detector.database(), detection, options.explain));
@@ -72,10 +75,12 @@ json detections_json(const DetectOptions& options, const Detector& detector, con
     return {{"scan", options.scan},
             {"database", options.db},
             {"sensor_pose", matrix_json(pose.matrix())},
+            {"origin_offset", {scan_offset.x(), scan_offset.y(), scan_offset.z()}},
             {"frame", options.frame == CloudFrame::camera ? "camera" : "world"},
             {"configuration", detector_config_json(detector.config())},
             {"clusters_found", result.clusters_found},
             {"segmented_points", result.segmented_points},
+            {"far_points", result.far_points},
             {"detections", std::move(detections)},
             {"timing_ms",
              {{"segmentation", t.segmentation_ms},
@@ -130,6 +135,7 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
         at += models[m].cols();
     }
     cloud.viewpoint = scan.viewpoint;
+    cloud.origin_offset = scan.origin_offset;
     return cloud;
 }
 
@@ -283,7 +289,7 @@ void run_detect(DetectOptions& options) {
     // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
     // File names need not be UTF-8: replace what JSON cannot hold rather than fail after the work.
     const std::string json_text =
-        detections_json(options, *detector, result, pose).dump(1, ' ', false, json::error_handler_t::replace) + "\n";
+        detections_json(options, *detector, result, pose, scan.origin_offset).dump(1, ' ', false, json::error_handler_t::replace) + "\n";
     std::vector<FileContents> outputs{{options.out, json_text}};
     std::string cloud_bytes;
     if (!options.cloud_out.empty()) {

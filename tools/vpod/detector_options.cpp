@@ -8,6 +8,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 namespace vpod::cli {
@@ -188,6 +189,12 @@ void add_threads_option(CLI::App& command, std::size_t& threads) {
 void run_with_threads(std::size_t threads, const std::function<void()>& work) {
     if (threads == 0) return work();
     tbb::task_arena(static_cast<int>(threads)).execute(work);
+}
+
+void threaded_callback(CLI::App& command, std::function<void()> work) {
+    auto threads = std::make_shared<std::size_t>(0);
+    add_threads_option(command, *threads);
+    command.callback([threads, work = std::move(work)] { run_with_threads(*threads, work); });
 }
 
 }  // namespace vpod::cli

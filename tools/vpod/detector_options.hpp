@@ -45,4 +45,7 @@ void add_threads_option(CLI::App& command, std::size_t& threads);
 /// Runs `work` on `threads` oneTBB worker threads (0: all cores).
 void run_with_threads(std::size_t threads, const std::function<void()>& work);
 
+/// Adds `--threads N` to `command` and makes `work`, run on that many threads, its callback.
+void threaded_callback(CLI::App& command, std::function<void()> work);
+
 }  // namespace vpod::cli

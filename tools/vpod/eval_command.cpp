@@ -370,7 +370,7 @@ std::string report_md(const Outcome& outcome, const RunConfig& run) {
 /// Writes every output of OUT from the results files; returns the number of failed scans.
 std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& out, const RunConfig& run) {
     const Outcome outcome = read_results(results, run);
-    write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
+    write_file_atomically(out / kConfigFile, run.document.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
     write_file_atomically(out / "roc.csv", roc_csv(outcome.summary));
     write_file_atomically(out / "summary.json", summary_json(outcome, run).dump(2) + "\n");
     write_figure(outcome.summary, out);
@@ -452,7 +452,7 @@ void run_eval(const EvalOptions& options) {
     }
     // Written first so that a killed run can be resumed and merged; an overwriting run leaves
     // the old one's until it completes (write_outputs).
-    if (!options.overwrite) write_file_atomically(out / kConfigFile, run.document.dump(2) + "\n");
+    if (!options.overwrite) write_file_atomically(out / kConfigFile, run.document.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
 
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {

@@ -2,6 +2,7 @@
 // ground truth (sensor, objects, points per object) in scan.gt.json beside it.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "output_paths.hpp"
 
 #include "vpod/io/atomic_file.hpp"
@@ -35,7 +36,9 @@ scanner::Scan write_scan(const scanner::LoadedScene& loaded, const std::filesyst
     const std::vector<scanner::ObjectVisibility> visibility =
         scanner::object_visibility(loaded.world, loaded.scene.floor, result, loaded.scene.sensor);
     // Both files are encoded before either is written, so an error leaves neither behind.
-    const std::string truth = scanner::ground_truth_json(loaded, result, visibility).dump(2) + "\n";
+    const std::string truth = scanner::ground_truth_json(loaded, result, visibility)
+                                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
+                              "\n";
     const std::string cloud = encode_cloud(result.cloud, *format);
     const std::filesystem::path truth_path = ground_truth_path(cloud_path);
     write_files_atomically(std::vector<FileContents>{{cloud_path, cloud}, {truth_path, truth}});
@@ -48,7 +51,7 @@ void add_scan_command(CLI::App& app) {
     command->add_option("SCENE", options->scene, "Scene JSON (schema in the README)")->required();
     command->add_option("--out", options->out, "Cloud to write (.pcd, .ply, .xyz); the ground truth goes to <name>.gt.json")
         ->required();
-    command->callback([options] {
+    threaded_callback(*command, [options] {
         check_output_paths({{"SCENE", options->scene}},
                            {{"--out", options->out}, {"ground truth", ground_truth_path(options->out)}});
         const scanner::LoadedScene loaded = scanner::load_scene(options->scene);

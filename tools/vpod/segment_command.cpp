@@ -2,6 +2,7 @@
 // clustering stage on a scan, with the prefilter's verdict on every cluster.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "option_checks.hpp"
 #include "output_paths.hpp"
 
@@ -33,7 +34,8 @@ struct SegmentOptions {
 
 nlohmann::json vector_json(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
 
-nlohmann::json clusters_json(const SegmentedScan& scan) {
+/// Centroids and boxes are in the input's frame less `offset` (PointCloud::origin_offset).
+nlohmann::json clusters_json(const SegmentedScan& scan, const Eigen::Vector3d& offset) {
     nlohmann::json clusters = nlohmann::json::array();
     for (std::size_t c = 0; c < scan.clusters.size(); ++c) {
         const SegmentedCluster& cluster = scan.clusters[c];
@@ -44,17 +46,21 @@ nlohmann::json clusters_json(const SegmentedScan& scan) {
                             {"bbox_max", vector_json(cluster.box.max())},
                             {"prefilter", prefilter_reason(cluster.verdict)}});
     }
-    return {{"clusters", clusters}, {"far_points", scan.far_points}};
+    return {{"clusters", clusters},
+            {"far_points", scan.far_points},
+            {"origin_offset", {offset.x(), offset.y(), offset.z()}}};
 }
 
-/// The segmented points with a label field: cluster id, 0 for points in no cluster.
-PointCloud labeled_cloud(const SegmentedScan& scan, const Viewpoint& viewpoint) {
+/// The segmented points with a label field: cluster id, 0 for points in no cluster, in the
+/// input's frame (its viewpoint, and the offset a reader recentred it by).
+PointCloud labeled_cloud(const SegmentedScan& scan, const PointCloud& input) {
     PointCloud cloud = PointCloud::unorganized(scan.points.cols());
     cloud.points = scan.points;
     cloud.label.assign(cloud.size(), 0);
     for (std::size_t c = 0; c < scan.clusters.size(); ++c)
         for (std::uint32_t i : scan.clusters[c].indices) cloud.label[i] = static_cast<std::uint32_t>(c + 1);
-    cloud.viewpoint = viewpoint;
+    cloud.viewpoint = input.viewpoint;
+    cloud.origin_offset = input.origin_offset;
     return cloud;
 }
 
@@ -75,12 +81,12 @@ void run_segment(SegmentOptions& options) {
         throw CLI::ValidationError("segment", error.what());
     }
     // Both outputs are made before either is written, so a failure leaves both as they were.
-    const std::string json = clusters_json(segmented).dump(2) + "\n";
+    const std::string json = clusters_json(segmented, scan.origin_offset).dump(2) + "\n";
     std::vector<FileContents> outputs{{options.out_json, json}};
     std::string cloud;
     if (!options.out_cloud.empty()) {
         const std::optional<CloudFormat> format = format_for_extension(options.out_cloud);
-        cloud = encode_cloud(labeled_cloud(segmented, scan.viewpoint), format.value_or(CloudFormat::PcdBinary));
+        cloud = encode_cloud(labeled_cloud(segmented, scan), format.value_or(CloudFormat::PcdBinary));
         outputs.push_back({options.out_cloud, cloud});
     }
     write_files_atomically(outputs);
@@ -116,7 +122,7 @@ void add_segment_command(CLI::App& app) {
         ->capture_default_str()->check(whole_number<std::uint32_t>())->check(CLI::Range(0u, kMaxMeanK));
     command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")
         ->capture_default_str()->check(kFinite);
-    command->callback([options] { run_segment(*options); });
+    threaded_callback(*command, [options] { run_segment(*options); });
 }
 
 }  // namespace vpod::cli

@@ -2,6 +2,7 @@
 // set, each as office_NN.json plus its scan (office_NN.pcd) and ground truth (office_NN.gt.json).
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "option_checks.hpp"
 
 #include "vpod/io/atomic_file.hpp"
@@ -64,7 +65,7 @@ void add_synth_command(CLI::App& app) {
         ->capture_default_str()->check(whole_number<std::uint64_t>());
     office->add_option("--out", options->out, "Folder for office_NN.json, .pcd and .gt.json")->required();
     office->add_flag("--json-only", options->json_only, "Write the scene files only, no scans");
-    office->callback([options] { run_synth_office(*options); });
+    threaded_callback(*office, [options] { run_synth_office(*options); });
 }
 
 }  // namespace vpod::cli

@@ -1,6 +1,7 @@
 // vpod vfh IN --out vfh.csv: the 308-bin Viewpoint Feature Histogram of one cluster's cloud.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "option_checks.hpp"
 #include "output_paths.hpp"
 
@@ -82,7 +83,7 @@ void add_vfh_command(CLI::App& app) {
         ->excludes(radius)->excludes(k);
     command->add_option("--viewpoint", options->viewpoint, "Sensor position X Y Z (default: the file's VIEWPOINT)")
         ->expected(3)->check(kFinite);
-    command->callback([options] { run_vfh(*options); });
+    threaded_callback(*command, [options] { run_vfh(*options); });
 }
 
 }  // namespace vpod::cli

@@ -124,6 +124,7 @@ struct DetectionResult {
     std::vector<Detection> detections;  ///< one per reported cluster, ascending cluster id
     std::size_t clusters_found = 0;     ///< before the prefilter
     std::size_t segmented_points = 0;   ///< points left after outlier, voxel and floor removal
+    std::size_t far_points = 0;         ///< input points beyond kMaxCoordinate, dropped as invalid
     DetectionTimings timing;
 };
 
