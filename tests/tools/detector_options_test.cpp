@@ -239,6 +239,23 @@ TEST_F(DetectorOptionsCli, FarPointsAreCountedAndFarCoordinatesRecentredNotRound
     for (std::size_t d = 0; d < plain.at("detections").size(); ++d)
         EXPECT_EQ(with_sentinels["detections"][d].at("class"), plain["detections"][d].at("class"));
 
+    // A viewpoint no sensor has (Embree would abort on its rays): the scan is refused, named.
+    PointCloud far_viewpoint = cloud;
+    far_viewpoint.viewpoint.origin = Eigen::Vector3d(1e19, 0, 1.5);
+    write_cloud(dir_ / "far_viewpoint.pcd", far_viewpoint, CloudFormat::PcdBinary);
+    test::RunResult refused =
+        run("detect " + (dir_ / "far_viewpoint.pcd").string() + " --db " + db_ + " --out " + (dir_ / "f.json").string());
+    EXPECT_EQ(refused.status, 2);
+    EXPECT_NE(refused.err.find("far_viewpoint.pcd"), std::string::npos) << refused.err;
+    refused = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "f.json").string() + " --sensor-pose 0 nan 1.5");
+    EXPECT_EQ(refused.status, 1);
+    EXPECT_NE(refused.err.find("--sensor-pose"), std::string::npos) << refused.err;
+    // A point limit below the scan's size.
+    refused = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "f.json").string() + " --max-points 1000");
+    EXPECT_EQ(refused.status, 2);
+    EXPECT_NE(refused.err.find("far_chair.pcd"), std::string::npos) << refused.err;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "f.json"));
+
     // The same scan in UTM-sized double coordinates: recentred on reading, found as before, and
     // the offset reported beside the poses.
     PointCloud utm = cloud;

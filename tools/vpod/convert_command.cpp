@@ -1,6 +1,7 @@
 // vpod convert IN OUT [--format F]: rewrites a cloud in another format, atomically.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 #include "output_paths.hpp"
 
 #include "vpod/io/cloud_io.hpp"
@@ -16,6 +17,7 @@ struct ConvertOptions {
     std::string input;
     std::string output;
     std::string format;
+    ReadOptions read;
 };
 
 CloudFormat output_format(const ConvertOptions& options) {
@@ -34,10 +36,11 @@ void add_convert_command(CLI::App& app) {
     command->add_option("OUT", options->output, "Cloud to write")->required();
     command->add_option("--format", options->format, "Output format (default: from OUT's extension)")
         ->check(CLI::IsMember({"pcd-ascii", "pcd-binary", "pcd-compressed", "ply", "ply-ascii", "xyz"}));
+    add_max_points_option(*command, options->read);
     command->callback([options] {
         const CloudFormat format = output_format(*options);
         check_output_paths({{"IN", options->input}}, {{"OUT", options->output}});
-        const PointCloud cloud = read_cloud(options->input);
+        const PointCloud cloud = read_cloud(options->input, options->read);
         write_cloud(options->output, cloud, format);
         std::cout << "wrote " << options->output << " (" << format_name(format) << ", " << cloud.size()
                   << " points)\n";

@@ -41,6 +41,7 @@ struct DetectOptions {
     std::vector<double> sensor_pose;
     CloudFrame frame = CloudFrame::world;
     DetectorOptions detector;
+    ReadOptions read;
     bool explain = false;
 };
 
@@ -50,6 +51,8 @@ Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& sc
     const std::vector<double>& v = options.sensor_pose;
     if (!v.empty()) {
         if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
+        for (const double value : v)
+            if (!std::isfinite(value)) throw CLI::ValidationError("--sensor-pose", "every number must be finite");
         // Given in the file's coordinates; the points were recentred by origin_offset on reading.
         origin = Eigen::Vector3d(v[0], v[1], v[2]) - scan.origin_offset;
         if (v.size() == 7) orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
@@ -270,7 +273,7 @@ std::vector<std::string> input_warnings(const DetectOptions& options, const Poin
 void run_detect(DetectOptions& options) {
     check_output_paths({{"SCAN", options.scan}, {"--db", options.db}, {"--truth", options.truth}},
                        {{"--out", options.out}, {"--cloud-out", options.cloud_out}});
-    const PointCloud scan = read_cloud(options.scan);
+    const PointCloud scan = read_cloud(options.scan, options.read);
     const Eigen::Isometry3f pose = sensor_pose(options, scan);
     ModelDatabase database = load_database(options.db);
     const DetectorConfig config = detector_config(options.detector, database);
@@ -278,9 +281,14 @@ void run_detect(DetectOptions& options) {
     DetectionResult result;
     try {
         detector = std::make_unique<Detector>(std::move(database), config);
+    } catch (const std::invalid_argument& error) {
+        throw IoError(options.db, error.what());
+    }
+    try {
         result = detector->detect(scan.points, pose, options.frame);
     } catch (const std::invalid_argument& error) {
-        throw CLI::ValidationError("detect", error.what());
+        // The options were checked: what is left is the scan's (its pose or its coordinates).
+        throw IoError(options.sensor_pose.empty() ? options.scan : "--sensor-pose", error.what());
     }
     const Points world_points = options.frame == CloudFrame::camera
                                     ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
@@ -331,6 +339,7 @@ void add_detect_command(CLI::App& app) {
                       "List every candidate of every cluster with its model, cut, distance, tilt, floor offset, "
                       "scores, evidence and verdict");
     add_detector_options(*command, options->detector);
+    add_max_points_option(*command, options->read);
     command->callback([options] { run_detect(*options); });
 }
 

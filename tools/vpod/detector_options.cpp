@@ -179,6 +179,12 @@ std::string evaluation_fingerprint(const DetectorConfig& config, std::uint64_t d
     return hex;
 }
 
+void add_max_points_option(CLI::App& command, ReadOptions& options, const std::string& name) {
+    command.add_option(name, options.max_points, "Refuse clouds of more points than this")
+        ->capture_default_str()
+        ->check(whole_number<std::size_t>() & CLI::PositiveNumber);
+}
+
 void add_threads_option(CLI::App& command, std::size_t& threads) {
     command.add_option("--threads", threads, "Worker threads (0: all cores)")
         ->capture_default_str()

@@ -5,6 +5,7 @@
 
 #include "vpod/engine/detector.hpp"
 #include "vpod/engine/features.hpp"
+#include "vpod/io/cloud_io.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -38,6 +39,10 @@ nlohmann::json feature_recipe_json(const FeatureRecipe& recipe);
 /// 16 hex digits identifying a detector configuration on a database (its content id from
 /// load_database): results made with another fingerprint are not comparable.
 std::string evaluation_fingerprint(const DetectorConfig& config, std::uint64_t database_id);
+
+/// `--max-points N` (or `name`): the most points a cloud file may hold (ReadOptions), so that a
+/// hostile or mistaken file is refused before it is allocated.
+void add_max_points_option(CLI::App& command, ReadOptions& options, const std::string& name = "--max-points");
 
 /// `--threads N` (0: all cores).
 void add_threads_option(CLI::App& command, std::size_t& threads);

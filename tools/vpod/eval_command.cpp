@@ -53,6 +53,7 @@ struct EvalOptions {
     bool overwrite = false;
     bool explain = false;
     DetectorOptions detector;
+    ReadOptions read;
 };
 
 /// What a run was made with: written to OUT/config.json, and each results line carries the
@@ -124,8 +125,8 @@ std::vector<TruthObject> read_truth_objects(const fs::path& truth_path) {
 namespace {
 
 /// A PCD or PLY with a label field, and the .gt.json `vpod scan` wrote beside it.
-TruthScan read_scan_file(const fs::path& path) {
-    TruthScan scan{read_cloud(path), {}};
+TruthScan read_scan_file(const fs::path& path, const ReadOptions& read) {
+    TruthScan scan{read_cloud(path, read), {}};
     if (!scan.cloud.has_label()) throw IoError(path, "no label field (`vpod scan` writes one)");
     scan.objects = read_truth_objects(ground_truth_path(path));
     return scan;
@@ -457,7 +458,8 @@ void run_eval(const EvalOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
         const std::string extension = item.path.extension().string();
-        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path) : read_scan_file(item.path);
+        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path)
+                                                                            : read_scan_file(item.path, options.read);
         const Viewpoint& v = scan.cloud.viewpoint;
         const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
         const DetectionResult result = detector->detect(scan.cloud.points, pose);
@@ -525,6 +527,7 @@ void add_eval_command(CLI::App& app) {
     eval->add_flag("--explain", options->explain,
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
     add_detector_options(*eval, options->detector);
+    add_max_points_option(*eval, options->read);
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
 
     auto merge = std::make_shared<MergeOptions>();

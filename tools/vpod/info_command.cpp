@@ -1,6 +1,7 @@
 // vpod info FILE [--json]: what a cloud file holds.
 
 #include "commands.hpp"
+#include "detector_options.hpp"
 
 #include "vpod/io/cloud_io.hpp"
 
@@ -18,6 +19,7 @@ namespace {
 struct InfoOptions {
     std::string file;
     bool json = false;
+    ReadOptions read;
 };
 
 struct Bounds {
@@ -109,8 +111,9 @@ void add_info_command(CLI::App& app) {
                                                    "and viewpoint");
     command->add_option("FILE", options->file, "PCD, PLY or XYZ cloud")->required();
     command->add_flag("--json", options->json, "Print one JSON object instead of text");
+    add_max_points_option(*command, options->read);
     command->callback([options] {
-        const CloudFile loaded = read_cloud_file(options->file);
+        const CloudFile loaded = read_cloud_file(options->file, options->read);
         const Bounds bounds = bounds_of_valid_points(loaded.cloud);
         // A file name need not be UTF-8: replace what JSON cannot hold rather than fail.
         if (options->json)

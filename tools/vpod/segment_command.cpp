@@ -30,6 +30,7 @@ struct SegmentOptions {
     float leaf = 0.01f;
     std::uint32_t sor_k = 20;
     double sor_std = 2.0;
+    ReadOptions read;
 };
 
 nlohmann::json vector_json(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
@@ -70,7 +71,7 @@ void run_segment(SegmentOptions& options) {
     if (config.clustering.min_points > config.clustering.max_points)
         throw CLI::ValidationError("--min-points", "must not exceed --max-points (" +
                                                        std::to_string(config.clustering.max_points) + ")");
-    const PointCloud scan = read_cloud(options.input);
+    const PointCloud scan = read_cloud(options.input, options.read);
     config.voxel_grid = options.leaf > 0 ? std::optional(VoxelGridParams{options.leaf, 1}) : std::nullopt;
     config.statistical_outliers =
         options.sor_k > 0 ? std::optional(StatisticalOutlierParams{options.sor_k, options.sor_std}) : std::nullopt;
@@ -122,6 +123,8 @@ void add_segment_command(CLI::App& app) {
         ->capture_default_str()->check(whole_number<std::uint32_t>())->check(CLI::Range(0u, kMaxMeanK));
     command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")
         ->capture_default_str()->check(kFinite);
+    // --max-points is the largest cluster here (vpod segment's first meaning of it).
+    add_max_points_option(*command, options->read, "--max-input-points");
     threaded_callback(*command, [options] { run_segment(*options); });
 }
 

@@ -28,6 +28,7 @@ struct VfhOptions {
     std::size_t normal_k = 0;
     bool use_file_normals = false;
     std::vector<float> viewpoint;
+    ReadOptions read;
 };
 
 std::string histogram_csv(const VfhHistogram& histogram) {
@@ -43,7 +44,7 @@ std::string histogram_csv(const VfhHistogram& histogram) {
 
 void run_vfh(const VfhOptions& options) {
     check_output_paths({{"IN", options.input}}, {{"--out", options.output}});
-    const PointCloud cloud = read_cloud(options.input);
+    const PointCloud cloud = read_cloud(options.input, options.read);
     // The sensor position: --viewpoint, else the file's VIEWPOINT origin.
     const Eigen::Vector3f viewpoint = options.viewpoint.empty()
                                           ? cloud.viewpoint.origin.cast<float>()
@@ -83,6 +84,7 @@ void add_vfh_command(CLI::App& app) {
         ->excludes(radius)->excludes(k);
     command->add_option("--viewpoint", options->viewpoint, "Sensor position X Y Z (default: the file's VIEWPOINT)")
         ->expected(3)->check(kFinite);
+    add_max_points_option(*command, options->read);
     threaded_callback(*command, [options] { run_vfh(*options); });
 }
 
