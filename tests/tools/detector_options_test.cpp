@@ -131,8 +131,9 @@ TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
     EXPECT_TRUE(rejected);
     // Without --explain, no list.
     ASSERT_EQ(run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "plain.json").string()).status, 0);
-    for (const json& detection : json::parse(slurp(dir_ / "plain.json")).at("detections"))
-        EXPECT_FALSE(detection.contains("explain"));
+    const json plain = json::parse(slurp(dir_ / "plain.json"));
+    ASSERT_FALSE(plain.at("detections").empty());
+    for (const json& detection : plain.at("detections")) EXPECT_FALSE(detection.contains("explain"));
 }
 
 TEST_F(DetectorOptionsCli, ResumeAndMergeRefuseResultsOfAnotherConfiguration) {
