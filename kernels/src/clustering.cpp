@@ -199,12 +199,14 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
     // of tolerance / sqrt(3) that much, so the search for them runs only then. A copy left out
     // has a smaller-index first copy in its cell, so the cells' numbering stays as it is.
     if (!counts.empty() && *std::max_element(counts.begin(), counts.end()) > kCrowdedCell) {
-        std::vector<std::uint32_t> finite;
+        // Copies share a cell, so only the crowded cells' points need looking at.
+        std::vector<std::uint32_t> crowded;
         for (std::size_t i = 0; i < n; ++i)
-            if (point_keys[i] != kEmptyKey) finite.push_back(static_cast<std::uint32_t>(i));
-        for (const auto& [position, leader] : detail::cap_duplicates(points, finite, 1).left_out) {
-            point_keys[finite[position]] = kEmptyKey;
-            --counts[grid.cell_of_point[finite[position]]];
+            if (point_keys[i] != kEmptyKey && counts[grid.cell_of_point[i]] > kCrowdedCell)
+                crowded.push_back(static_cast<std::uint32_t>(i));
+        for (const auto& [position, leader] : detail::cap_duplicates(points, crowded, 1).left_out) {
+            point_keys[crowded[position]] = kEmptyKey;
+            --counts[grid.cell_of_point[crowded[position]]];
         }
     }
     grid.begin.resize(counts.size() + 1);

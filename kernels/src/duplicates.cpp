@@ -31,9 +31,11 @@ std::uint32_t coordinate_hash(const std::array<std::uint32_t, 3>& bits) {
 DuplicateCopies cap_duplicates(const Points& points, const std::vector<std::uint32_t>& ids, std::size_t cap) {
     const std::size_t n = ids.size();
     DuplicateCopies result;
+    if (n <= cap) return result;
     std::vector<std::uint32_t> leader(n);
     for (std::size_t i = 0; i < n; ++i) leader[i] = static_cast<std::uint32_t>(i);
-    if (n > cap) {
+    bool any_left_out = false;
+    {  // the search's buffers go before the result is built
         std::unique_ptr<PackedKeyIndex[]> items(new PackedKeyIndex[n]);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
             for (std::size_t i = r.begin(); i != r.end(); ++i)
@@ -58,10 +60,15 @@ DuplicateCopies cap_duplicates(const Points& points, const std::vector<std::uint
                 const auto bits = coordinate_bits(points, ids[group[first]]);
                 last = first + 1;
                 while (last < group.size() && coordinate_bits(points, ids[group[last]]) == bits) ++last;
-                for (std::size_t copy = first + cap; copy < last; ++copy) leader[group[copy]] = group[first];
+                for (std::size_t copy = first + cap; copy < last; ++copy) {
+                    leader[group[copy]] = group[first];
+                    any_left_out = true;
+                }
             }
         }
     }
+    // Most clouds have no coordinate beyond `cap` copies: their callers search every entry.
+    if (!any_left_out) return result;
     result.kept.reserve(n);
     std::vector<std::uint32_t> kept_slot(n);
     for (std::size_t i = 0; i < n; ++i) {

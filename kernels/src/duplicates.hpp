@@ -15,13 +15,14 @@
 
 namespace vpod::detail {
 
+/// All empty when no coordinate has more than `cap` copies (the usual case): then every entry
+/// is searched as it is.
 struct DuplicateCopies {
     /// Positions in `ids` of the kept entries, ascending: of each coordinate the `cap` copies
     /// with the smallest columns (ties by position).
     std::vector<std::uint32_t> kept;
     /// (position in `ids` of a left-out entry, position of its leader: the kept copy of its
-    /// coordinate with the smallest column), ascending by the first; empty when no coordinate
-    /// has more than `cap` copies.
+    /// coordinate with the smallest column), ascending by the first.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> left_out;
     /// For each kept entry, how many entries of `ids` it stands for: 1 + the left-out entries
     /// it leads.
