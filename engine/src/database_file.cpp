@@ -363,12 +363,8 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     if (switches & ~kVfhSwitchMask) meta.fail("unknown VFH switches");
     features.vfh = {(switches & kNormalizeBins) != 0, (switches & kNormalizeDistances) != 0, (switches & kFillSizeComponent) != 0};
     // The detector uses these as they are: a forged value would fail every scan, not this file.
-    const PartialModelParams& partial = db.config.partial;
-    if (!(partial.step_m > 0)) meta.fail("cut step " + std::to_string(partial.step_m) + " m is not > 0");
-    if (!(partial.min_extent_m >= 0 && partial.min_extent_m <= partial.max_extent_m))
-        meta.fail("extents " + std::to_string(partial.min_extent_m) + " to " + std::to_string(partial.max_extent_m) +
-                  " m are not 0 <= min <= max");
     try {
+        validate_partial_model_params(db.config.partial);
         validate_feature_recipe(features);
     } catch (const std::invalid_argument& error) {
         meta.fail(error.what());

@@ -108,9 +108,7 @@ void Detector::start() {
             throw std::invalid_argument("Detector: a database entry names a missing full model or class");
     const FeatureRecipe& recipe = database_.config.features;
     validate_feature_recipe(recipe);
-    FeatureRecipe segmentation_grid = recipe;
-    segmentation_grid.voxel_grid = config_.segmentation.voxel_grid;
-    if (!(segmentation_grid == recipe))
+    if (config_.segmentation.voxel_grid != recipe.voxel_grid)
         throw std::invalid_argument("Detector: the database's features were computed on a " + grid_text(recipe.voxel_grid) +
                                     " but the segmentation uses a " + grid_text(config_.segmentation.voxel_grid) +
                                     " (start from detector_defaults(database))");

@@ -24,7 +24,7 @@ std::optional<VfhHistogram> describe_points(const Points& points, const Indices&
     const SurfaceNormals normals =
         estimate_cluster_normals(points, indices, {recipe.normal_k, recipe.normal_radius_m, viewpoint});
     const auto valid = static_cast<std::size_t>(std::count(normals.valid.begin(), normals.valid.end(), 1));
-    if (valid < std::max<std::size_t>(recipe.min_points, 2)) return std::nullopt;
+    if (valid < recipe.min_points) return std::nullopt;
     VfhParams params;
     params.viewpoint = viewpoint;
     params.normalize_bins = recipe.vfh.normalize_bins;

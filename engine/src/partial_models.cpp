@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace vpod {
 namespace {
@@ -66,13 +67,18 @@ Eigen::Vector3f left_axis(const Points& points, const Eigen::Vector3f& viewpoint
     return Eigen::Vector3f(static_cast<float>(-d.y()), static_cast<float>(d.x()), 0.0f);  // z x d
 }
 
-std::vector<PartialCut> partial_models(const Points& points, const Eigen::Vector3f& viewpoint,
-                                       const PartialModelParams& params) {
+void validate_partial_model_params(const PartialModelParams& params) {
     if (!(params.step_m > 0) || !std::isfinite(params.step_m))
-        throw std::invalid_argument("partial_models: step_m must be finite and > 0");
+        throw std::invalid_argument("cut step " + std::to_string(params.step_m) + " m is not finite and > 0");
     if (!(params.min_extent_m >= 0) || !(params.min_extent_m <= params.max_extent_m) ||
         !std::isfinite(params.max_extent_m))
-        throw std::invalid_argument("partial_models: need 0 <= min_extent_m <= max_extent_m, finite");
+        throw std::invalid_argument("extents " + std::to_string(params.min_extent_m) + " to " +
+                                    std::to_string(params.max_extent_m) + " m are not 0 <= min <= max, finite");
+}
+
+std::vector<PartialCut> partial_models(const Points& points, const Eigen::Vector3f& viewpoint,
+                                       const PartialModelParams& params) {
+    validate_partial_model_params(params);
     const Eigen::Vector3f left = left_axis(points, viewpoint);
 
     const std::size_t n = static_cast<std::size_t>(points.cols());

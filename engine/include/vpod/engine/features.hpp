@@ -38,14 +38,7 @@ struct FeatureRecipe {
     /// normals says little, and the database leaves such cuts out.
     std::size_t min_points = 50;
 
-    bool operator==(const FeatureRecipe& other) const {
-        const auto same_grid = [](const std::optional<VoxelGridParams>& a, const std::optional<VoxelGridParams>& b) {
-            return a.has_value() == b.has_value() &&
-                   (!a || (a->leaf_size == b->leaf_size && a->min_points_per_voxel == b->min_points_per_voxel));
-        };
-        return same_grid(voxel_grid, other.voxel_grid) && normal_radius_m == other.normal_radius_m &&
-               normal_k == other.normal_k && vfh == other.vfh && min_points == other.min_points;
-    }
+    bool operator==(const FeatureRecipe&) const = default;
 };
 
 /// Throws std::invalid_argument naming the field: a leaf that is not finite and > 0, a radius

@@ -64,6 +64,10 @@ Eigen::Vector3f left_axis(const Points& points, const Eigen::Vector3f& viewpoint
 std::vector<PartialCut> partial_models(const Points& points, const Eigen::Vector3f& viewpoint,
                                        const PartialModelParams& params = {});
 
+/// Throws std::invalid_argument for a cut step that is not finite and > 0, or extents that are
+/// not 0 <= min_extent_m <= max_extent_m, finite.
+void validate_partial_model_params(const PartialModelParams& params);
+
 /// A full model as acquired: one view of one object, world frame (z up, floor z = 0).
 struct ModelView {
     std::string object_class;   ///< e.g. "chair"; non-empty

@@ -18,6 +18,8 @@ struct VoxelGridParams {
     float leaf_size = 0.01f;
     /// Voxels with fewer points are dropped (PCL's setMinimumPointsNumberPerVoxel; 0 acts as 1).
     std::uint32_t min_points_per_voxel = 1;
+
+    bool operator==(const VoxelGridParams&) const = default;
 };
 
 /// voxel_of_point value for a point that is in no emitted voxel (non-finite, or its voxel had
