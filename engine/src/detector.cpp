@@ -88,6 +88,11 @@ Eigen::Matrix3f camera_to_sensor_rotation() {
     return r;
 }
 
+Points points_in_world(const Points& scan, const Eigen::Isometry3f& sensor_pose, CloudFrame frame) {
+    if (frame == CloudFrame::world) return scan;
+    return ((sensor_pose.linear() * camera_to_sensor_rotation()) * scan).colwise() + sensor_pose.translation();
+}
+
 Detector::Detector(ModelDatabase database) : database_(std::move(database)), config_(detector_defaults(database_)) {
     start();
 }
@@ -136,10 +141,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
                                           CloudFrame frame) const {
     const Clock::time_point start = Clock::now();
     const Eigen::Vector3f viewpoint = sensor_pose.translation();
-    // Camera-frame points go to the world first (NaN columns stay NaN).
-    const Points transformed = frame == CloudFrame::camera
-                                   ? Points(((sensor_pose.linear() * camera_to_sensor_rotation()) * scan).colwise() + viewpoint)
-                                   : Points();
+    const Points transformed = frame == CloudFrame::camera ? points_in_world(scan, sensor_pose, frame) : Points();
     const Points& input = frame == CloudFrame::camera ? transformed : scan;
 
     // Segment.

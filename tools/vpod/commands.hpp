@@ -5,6 +5,7 @@
 #include "vpod/scanner/scene.hpp"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <vector>
@@ -28,6 +29,8 @@ void add_eval_command(CLI::App& app);
 /// The objects of a `.gt.json` (label, class, pose, heading symmetry of its type): what
 /// evaluation.hpp scores clusters against. Throws IoError naming the file.
 std::vector<TruthObject> read_truth_objects(const std::filesystem::path& truth_path);
+/// The same from a `.gt.json` already read; `truth_path` labels errors.
+std::vector<TruthObject> read_truth_objects(const nlohmann::json& truth, const std::filesystem::path& truth_path);
 
 /// `scan.pcd` -> `scan.gt.json`: where a scan's ground truth goes.
 std::filesystem::path ground_truth_path(const std::filesystem::path& cloud);

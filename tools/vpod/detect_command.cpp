@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "detection_json.hpp"
 #include "detector_options.hpp"
+#include "option_checks.hpp"
 #include "output_paths.hpp"
 
 #include "vpod/engine/database_file.hpp"
@@ -51,8 +52,6 @@ Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& sc
     const std::vector<double>& v = options.sensor_pose;
     if (!v.empty()) {
         if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
-        for (const double value : v)
-            if (!std::isfinite(value)) throw CLI::ValidationError("--sensor-pose", "every number must be finite");
         // Given in the file's coordinates; the points were recentred by origin_offset on reading.
         origin = Eigen::Vector3d(v[0], v[1], v[2]) - scan.origin_offset;
         if (v.size() == 7) orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
@@ -144,17 +143,16 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
 
 /// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
 /// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
-void print_truth_table(const DetectOptions& options, const Detector& detector, const PointCloud& scan,
+void print_truth_table(const DetectOptions& options, const json& truth, const Detector& detector, const PointCloud& scan,
                        const DetectionResult& result) {
     if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
-    const json truth = read_json_file<json>(options.truth);
     std::map<std::uint32_t, json> objects;
     try {
         for (const json& object : truth.at("objects")) objects[object.at("id").get<std::uint32_t>()] = object;
     } catch (const json::exception& error) {
         throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
     }
-    const std::vector<TruthObject> truth_objects = read_truth_objects(options.truth);
+    const std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
     std::printf("%-7s %6s  %-24s %5s  %-6s %-24s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
                 "model (cut)", "score", "2-way", "vfh", "xy err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
@@ -221,8 +219,9 @@ void print_truth_table(const DetectOptions& options, const Detector& detector, c
 /// What a user needs to hear about the input before trusting an empty or odd answer: a floor
 /// that is not at z = 0 (a scan in another frame), a sensor inside a cluster (a wrong pose), a
 /// --truth written for another scan.
-std::vector<std::string> input_warnings(const DetectOptions& options, const PointCloud& scan, const Points& world_points,
-                                        const Eigen::Isometry3f& pose, const DetectionResult& result) {
+std::vector<std::string> input_warnings(const DetectOptions& options, const json* truth, const PointCloud& scan,
+                                        const Points& world_points, const Eigen::Isometry3f& pose,
+                                        const DetectionResult& result) {
     std::vector<std::string> warnings;
     std::vector<float> heights;
     for (Eigen::Index i = 0; i < world_points.cols(); ++i)
@@ -249,15 +248,14 @@ std::vector<std::string> input_warnings(const DetectOptions& options, const Poin
             warnings.push_back("the sensor position lies inside cluster " + std::to_string(detection.cluster) +
                                "'s bounding box: is the sensor pose (VIEWPOINT or --sensor-pose) right?");
     }
-    if (!options.truth.empty()) {
+    if (truth) {
         // vpod scan's truth counts the scan's points and each object's labelled points.
-        const json truth = read_json_file<json>(options.truth);
-        const json points = truth.value("points", json());
+        const json points = truth->value("points", json());
         bool same = !points.is_number_unsigned() || points.get<std::size_t>() == scan.size();
-        if (same && scan.has_label() && truth.value("objects", json()).is_array()) {
+        if (same && scan.has_label() && truth->value("objects", json()).is_array()) {
             std::map<std::uint32_t, std::size_t> labelled;
             for (std::uint32_t label : scan.label) ++labelled[label];
-            for (const json& object : truth["objects"]) {
+            for (const json& object : (*truth)["objects"]) {
                 const json id = object.value("id", json()), count = object.value("points", json());
                 if (id.is_number_unsigned() && count.is_number_unsigned())
                     same = same && labelled[id.get<std::uint32_t>()] == count.get<std::size_t>();
@@ -284,16 +282,14 @@ void run_detect(DetectOptions& options) {
     } catch (const std::invalid_argument& error) {
         throw IoError(options.db, error.what());
     }
+    // Mapped once: detect, the warnings and the coloured cloud all read the world frame.
+    const Points world_points = points_in_world(scan.points, pose, options.frame);
     try {
-        result = detector->detect(scan.points, pose, options.frame);
+        result = detector->detect(world_points, pose, CloudFrame::world);
     } catch (const std::invalid_argument& error) {
         // The options were checked: what is left is the scan's (its pose or its coordinates).
         throw IoError(options.sensor_pose.empty() ? options.scan : "--sensor-pose", error.what());
     }
-    const Points world_points = options.frame == CloudFrame::camera
-                                    ? Points(((pose.linear() * camera_to_sensor_rotation()) * scan.points).colwise() +
-                                             pose.translation())
-                                    : scan.points;
     // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
     // File names need not be UTF-8: replace what JSON cannot hold rather than fail after the work.
     const std::string json_text =
@@ -305,9 +301,11 @@ void run_detect(DetectOptions& options) {
         cloud_bytes = encode_cloud(labeled_cloud(*detector, scan, world_points, result), format.value_or(CloudFormat::PlyBinary));
         outputs.push_back({options.cloud_out, cloud_bytes});
     }
-    for (const std::string& warning : input_warnings(options, scan, world_points, pose, result))
+    const std::optional<json> truth =
+        options.truth.empty() ? std::nullopt : std::optional<json>(read_json_file<json>(options.truth));
+    for (const std::string& warning : input_warnings(options, truth ? &*truth : nullptr, scan, world_points, pose, result))
         std::fprintf(stderr, "vpod: warning: %s\n", warning.c_str());
-    if (!options.truth.empty()) print_truth_table(options, *detector, scan, result);
+    if (truth) print_truth_table(options, *truth, *detector, scan, result);
     write_files_atomically(outputs);
     std::size_t classified = 0;
     for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
@@ -330,7 +328,8 @@ void add_detect_command(CLI::App& app) {
                         "Coloured cloud: the scan, its clusters and the verified models in place (.ply, .pcd)");
     command->add_option("--sensor-pose", options->sensor_pose,
                         "Sensor pose in the world: x y z [qw qx qy qz] (default: the scan's VIEWPOINT)")
-        ->expected(3, 7);
+        ->expected(3, 7)
+        ->check(kFinite);
     command->add_option("--frame", options->frame, "world (z up, floor z = 0) or camera (z forward, y down)")
         ->transform(CLI::CheckedTransformer(std::map<std::string, CloudFrame>{{"world", CloudFrame::world},
                                                                               {"camera", CloudFrame::camera}}));

@@ -106,7 +106,10 @@ TruthScan scan_scene_file(const fs::path& path) {
 }  // namespace
 
 std::vector<TruthObject> read_truth_objects(const fs::path& truth_path) {
-    const json truth = read_json_file(truth_path);
+    return read_truth_objects(read_json_file(truth_path), truth_path);
+}
+
+std::vector<TruthObject> read_truth_objects(const json& truth, const fs::path& truth_path) {
     std::vector<TruthObject> objects;
     try {
         for (const json& object : truth.at("objects")) {
@@ -445,10 +448,11 @@ void run_eval(const EvalOptions& options) {
     const fs::path results = out / "results.jsonl";
     if (options.resume) {
         std::error_code missing;
-        if (fs::exists(out / kConfigFile, missing) && read_run_config(out).fingerprint != run.fingerprint)
-            throw IoError(out / kConfigFile, "the run in this folder was made with configuration " +
-                                                 read_run_config(out).fingerprint + ", not this run's " + run.fingerprint +
-                                                 " (another database or other detector options: use another --out)");
+        if (fs::exists(out / kConfigFile, missing))
+            if (const std::string earlier = read_run_config(out).fingerprint; earlier != run.fingerprint)
+                throw IoError(out / kConfigFile, "the run in this folder was made with configuration " + earlier +
+                                                     ", not this run's " + run.fingerprint +
+                                                     " (another database or other detector options: use another --out)");
         if (fs::exists(results, missing)) for_each_result(results, [&](const json& line) { check_fingerprint(results, line, run); });
     }
     // Written first so that a killed run can be resumed and merged; an overwriting run leaves

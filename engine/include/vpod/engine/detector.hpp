@@ -169,4 +169,8 @@ private:
 /// frame looking along +x: camera x -> -y, y -> -z, z -> +x.
 Eigen::Matrix3f camera_to_sensor_rotation();
 
+/// The scan's points in the world frame, as detect() sees them: camera-frame points mapped by
+/// the sensor pose and the camera axes (NaN columns stay NaN), world-frame points as they are.
+Points points_in_world(const Points& scan, const Eigen::Isometry3f& sensor_pose, CloudFrame frame);
+
 }  // namespace vpod
