@@ -20,6 +20,10 @@
 namespace vpod {
 namespace {
 
+/// Points in one cell of about r beyond which the exact copies among them are collapsed: a
+/// surface at any density a laser reaches leaves far fewer there.
+constexpr std::size_t kCrowdedCell = 1024;
+
 constexpr std::size_t kGrain = 1024;
 constexpr std::size_t kCellGrain = 32;
 
@@ -113,8 +117,15 @@ Indices radius_outlier_removal(const Points& points, const RadiusOutlierParams& 
     std::vector<std::uint8_t> kept(n, 0);
     if (needed > ids.size()) return {};
     // Each coordinate is searched once and counts with all its copies: the same count, and a
-    // pile of copies costs one test instead of one per copy.
-    const detail::DuplicateCopies copies = detail::cap_duplicates(points, ids, 1);
+    // pile of copies costs one test instead of one per copy. Copies share a cell, and a query
+    // stops after `needed` hits, so only a crowded cell (or the k-d tree fallback) needs them
+    // looked for.
+    const float edge = params.radius * 1.01f + 1e-5f * magnitude;
+    std::optional<detail::CellGrid> grid = detail::build_cell_grid(points, ids, edge);
+    bool crowded = !grid;
+    for (std::size_t c = 0; grid && !crowded && c + 1 < grid->cell_starts.size(); ++c)
+        crowded = grid->cell_starts[c + 1] - grid->cell_starts[c] > kCrowdedCell;
+    const detail::DuplicateCopies copies = crowded ? detail::cap_duplicates(points, ids, 1) : detail::DuplicateCopies{};
     const bool collapsed = !copies.left_out.empty();
     std::vector<std::uint32_t> distinct, copies_of_column;
     if (collapsed) {
@@ -125,11 +136,10 @@ Indices radius_outlier_removal(const Points& points, const RadiusOutlierParams& 
         }
     }
     const std::vector<std::uint32_t>& searched = collapsed ? distinct : ids;
+    // Cells a little wider than r, so that whatever the rounding of the cell assignment, every
+    // point within r of a point lies in the 3 x 3 x 3 block of cells around its own.
+    if (collapsed) grid = detail::build_cell_grid(points, searched, edge);
     const auto count = [&](const auto& copies_of) {
-        // Cells a little wider than r, so that whatever the rounding of the cell assignment,
-        // every point within r of a point lies in the 3 x 3 x 3 block of cells around its own.
-        const std::optional<detail::CellGrid> grid =
-            detail::build_cell_grid(points, searched, params.radius * 1.01f + 1e-5f * magnitude);
         if (!grid) {
             // Too wide a cloud for cells of r: one k-nearest query per point, summing the copies
             // of those inside r (`needed` of them hold at least `needed` copies).
