@@ -1,15 +1,14 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang and runs each for SECONDS (default 60), seeded with the
-# shipped clouds converted to every format vpod writes. The seeds are made with the Release
+# Builds the libFuzzer targets (tools/sanitized-build.sh) and runs each for SECONDS (default 60),
+# seeded with the shipped clouds converted to every format vpod writes. The seeds are made with the Release
 # build's vpod when tools/test.sh has built one (as in CI), else with this build's.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
 bash "$root/tools/install-deps.sh"
-build_dir="$root/build-fuzz"
-CXX=clang++-14 bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVPOD_BUILD_FUZZERS=ON \
-  -DVPOD_SANITIZE=ON -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF \
-  -- fuzz_pcd fuzz_ply fuzz_scene fuzz_database fuzz_results
+# The sanitized build of tools/test.sh --sanitize: after it (as in CI) nothing is recompiled.
+bash "$root/tools/sanitized-build.sh" fuzz_pcd fuzz_ply fuzz_scene fuzz_database fuzz_results
+build_dir="$root/build-asan"
 vpod="$root/build/tools/vpod"
 if [ ! -x "$vpod" ]; then
   cmake --build "$build_dir" -j "$(nproc)" --target vpod

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what vpod needs, builds it with tests, and runs the whole test suite with ctest.
 #   tools/test.sh              Release build in build/ (PCL oracle tests when PCL is installed)
-#   tools/test.sh --sanitize   the same suite under AddressSanitizer + UBSan, in build-asan/
+#   tools/test.sh --sanitize   the same suite under AddressSanitizer + UBSan, in build-asan/, built
+#                              with clang so that tools/fuzz.sh fuzzes from the same build
 # Every option the suite depends on is passed, not left to the cache: the demo, another script or
 # a hand-run cmake may have configured the same folder otherwise. ctest fails if it finds no test.
 set -euo pipefail
@@ -10,8 +11,7 @@ bash "$root/tools/install-deps.sh"
 
 if [ "${1:-}" = "--sanitize" ]; then
   build_dir="$root/build-asan"
-  bash "$root/tools/build.sh" "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVPOD_SANITIZE=ON \
-    -DVPOD_BUILD_TESTS=ON -DVPOD_BUILD_BENCH=OFF -DVPOD_WITH_PCL=OFF -DVPOD_BUILD_FUZZERS=OFF
+  bash "$root/tools/sanitized-build.sh"
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions="$root/tools/lsan-suppressions.txt":print_suppressions=0
 else

@@ -1,6 +1,6 @@
 # libFuzzer targets for every parser: clouds, scene files, the .vpod database and the evaluation's
 # results lines. Configure a separate build with clang, e.g.
-#   CXX=clang++-14 cmake -B build-fuzz -DVPOD_BUILD_FUZZERS=ON -DVPOD_SANITIZE=ON
+#   tools/sanitized-build.sh (clang, -DVPOD_BUILD_FUZZERS=ON -DVPOD_SANITIZE=ON)
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "VPOD_BUILD_FUZZERS needs clang (libFuzzer)")
 endif()
