@@ -34,6 +34,17 @@ std::vector<CandidateEvidence> evidence_of(const std::vector<CandidateRecord>& c
     return {candidates.begin(), candidates.end()};
 }
 
+void count(DetectionCounts& counts, DetectionOutcome outcome) {
+    ++counts.detections;
+    switch (outcome) {
+        case DetectionOutcome::found: return;
+        case DetectionOutcome::duplicate: ++counts.duplicates; return;
+        case DetectionOutcome::not_furniture: ++counts.not_furniture; return;
+        case DetectionOutcome::wrong_class: ++counts.wrong_class; return;
+        case DetectionOutcome::wrong_pose: ++counts.wrong_pose; return;
+    }
+}
+
 }  // namespace
 
 bool is_furniture_class(std::string_view object_class) { return object_class == "chair" || object_class == "table"; }
@@ -77,8 +88,9 @@ ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<cons
     truth.share = static_cast<double>(most) / static_cast<double>(points.size());
     const auto object = std::find_if(objects.begin(), objects.end(),
                                      [&](const TruthObject& o) { return o.label == truth.object; });
-    if (object != objects.end() && is_furniture_class(object->object_class) && 2 * most > points.size())
-        truth.furniture_class = object->object_class;
+    if (object == objects.end()) return truth;
+    truth.object_type = object->type;
+    if (is_furniture_class(object->object_class) && 2 * most > points.size()) truth.furniture_class = object->object_class;
     return truth;
 }
 
@@ -128,14 +140,15 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
     }
 
     for (const TruthObject& object : objects) {
-        if (!is_furniture_class(object.object_class) || !in_a_cluster.contains(object.label)) continue;
-        SeenFurniture seen{object, false};
+        if (!is_furniture_class(object.object_class)) continue;
+        TruthFurniture furniture{object, in_a_cluster.contains(object.label), false};
         for (const ClusterRecord& cluster : record.clusters)
-            seen.own_cluster = seen.own_cluster || (cluster.truth.furniture_class && cluster.truth.object == object.label);
-        record.furniture.push_back(std::move(seen));
+            furniture.own_cluster =
+                furniture.own_cluster || (cluster.truth.furniture_class && cluster.truth.object == object.label);
+        record.furniture.push_back(std::move(furniture));
     }
     std::sort(record.furniture.begin(), record.furniture.end(),
-              [](const SeenFurniture& a, const SeenFurniture& b) { return a.object.label < b.object.label; });
+              [](const TruthFurniture& a, const TruthFurniture& b) { return a.object.label < b.object.label; });
     return record;
 }
 
@@ -197,6 +210,52 @@ bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
     return std::min(difference, period - difference) <= kFoundYawDeg * std::numbers::pi / 180;
 }
 
+double ObjectCounts::recall() const {
+    return seen == 0 ? 0.0 : static_cast<double>(found) / static_cast<double>(seen);
+}
+
+std::optional<std::vector<ObjectDetection>> object_detections(const ScanRecord& scan, const MethodConfig& method) {
+    std::vector<ObjectDetection> detections;
+    std::vector<bool> found(scan.furniture.size(), false);
+    for (std::size_t i = 0; i < scan.clusters.size(); ++i) {
+        const ClusterRecord& cluster = scan.clusters[i];
+        if (method.prefiltered && !cluster.kept) continue;
+        const std::vector<CandidateRecord> candidates = pool_candidates(cluster, method.pool);
+        if (!std::all_of(candidates.begin(), candidates.end(), [](const CandidateRecord& c) { return c.object_pose.has_value(); }))
+            return std::nullopt;
+        const Decision decision = decide(evidence_of(candidates), method.rule);
+        if (!decision.chosen) continue;
+        const CandidateRecord& chosen = candidates[*decision.chosen];
+        if (!is_furniture_class(chosen.object_class)) continue;
+        ObjectDetection detection;
+        detection.cluster = i;
+        detection.object_class = chosen.object_class;
+        detection.pose = *chosen.object_pose;
+        float nearest = kInfinity;
+        for (std::size_t o = 0; o < scan.furniture.size(); ++o) {
+            const TruthFurniture& furniture = scan.furniture[o];
+            if (!furniture.seen || furniture.object.object_class != chosen.object_class ||
+                !pose_found(detection.pose, furniture.object))
+                continue;
+            const float distance = (detection.pose.position - furniture.object.pose.position).norm();
+            const bool nearer = !detection.object || distance < nearest ||
+                                (distance == nearest && furniture.object.label < scan.furniture[*detection.object].object.label);
+            if (nearer) detection.object = o, nearest = distance;
+        }
+        if (detection.object) {
+            detection.outcome = found[*detection.object] ? DetectionOutcome::duplicate : DetectionOutcome::found;
+            found[*detection.object] = true;
+        } else if (!cluster.truth.furniture_class) {
+            detection.outcome = DetectionOutcome::not_furniture;
+        } else {
+            detection.outcome = *cluster.truth.furniture_class == detection.object_class ? DetectionOutcome::wrong_pose
+                                                                                        : DetectionOutcome::wrong_class;
+        }
+        detections.push_back(std::move(detection));
+    }
+    return detections;
+}
+
 RocAccumulator::RocAccumulator(const DecisionRule& detector_rule) {
     for (std::size_t m = 0; m < kMethods; ++m) methods_[m] = method_config(static_cast<Method>(m), detector_rule);
 }
@@ -235,26 +294,34 @@ void RocAccumulator::add(const ScanRecord& scan) {
         }
     }
 
-    // Object level at the detector's operating point (every candidate within reach).
-    bool poses = true;
-    for (const ClusterRecord& cluster : scan.clusters)
-        for (const CandidateRecord& c : cluster.candidates) poses = poses && c.object_pose.has_value();
-    for (const SeenFurniture& seen : scan.furniture) {
-        ++counts_.furniture_seen;
-        counts_.furniture_with_own_cluster += seen.own_cluster;
-        if (!poses) continue;
-        for (const Method m : {Method::vpod, Method::vpod_two_way}) {
-            const MethodConfig& method = methods_[static_cast<std::size_t>(m)];
-            ObjectLevel& level = counts_.objects[static_cast<std::size_t>(m)];
-            ++level.with_pose;
-            const bool found = std::any_of(scan.clusters.begin(), scan.clusters.end(), [&](const ClusterRecord& cluster) {
-                if (!cluster.kept) return false;
-                const Decision decision = decide(evidence_of(cluster.candidates), method.rule);
-                if (!decision.chosen) return false;
-                const CandidateRecord& best = cluster.candidates[*decision.chosen];
-                return best.object_class == seen.object.object_class && pose_found(*best.object_pose, seen.object);
-            });
-            level.found += found;
+    for (const TruthFurniture& furniture : scan.furniture) {
+        ++counts_.furniture_total;
+        counts_.furniture_seen += furniture.seen;
+        counts_.furniture_with_own_cluster += furniture.own_cluster;
+    }
+    for (const Method m : kObjectLevelMethods) {
+        const std::optional<std::vector<ObjectDetection>> detections =
+            object_detections(scan, methods_[static_cast<std::size_t>(m)]);
+        if (!detections) continue;
+        ObjectLevel& level = counts_.objects[static_cast<std::size_t>(m)];
+        ++level.scans;
+        std::vector<bool> found(scan.furniture.size(), false);
+        for (const ObjectDetection& detection : *detections) {
+            for (DetectionCounts* counts : {&level.detections, &level.detections_by_class[detection.object_class]})
+                count(*counts, detection.outcome);
+            if (detection.outcome == DetectionOutcome::found)
+                found[*detection.object] = true;
+            else
+                ++level.false_furniture_on[scan.clusters[detection.cluster].truth.object_type];
+        }
+        for (std::size_t o = 0; o < scan.furniture.size(); ++o) {
+            const TruthObject& object = scan.furniture[o].object;
+            for (ObjectCounts* counts : {&level.objects, &level.objects_by_class[object.object_class],
+                                         &level.objects_by_type[{object.object_class, object.type}]}) {
+                ++counts->total;
+                counts->seen += scan.furniture[o].seen;
+                counts->found += found[o];
+            }
         }
     }
 }

@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vpod {
@@ -160,7 +162,7 @@ TEST(RocAccumulator, TheSummaryDependsOnTheSetOfScansNotTheirOrder) {
     scans[0].clusters = {make_cluster("chair", true, NearestModel{10, "chair"}, NearestModel{4, "chair"})};
     scans[1].clusters = {make_cluster(std::nullopt, true, NearestModel{7, "table"}, NearestModel{3, "table"})};
     scans[2].clusters = {make_cluster("table", false, NearestModel{7, "table"}, std::nullopt)};
-    scans[2].furniture = {{{1, "table", {}, 2}, true}, {{2, "chair", {}, 1}, false}};
+    scans[2].furniture = {{{1, "table", {}, 2}, true, true}, {{2, "chair", {}, 1}, true, false}};
     RocAccumulator forward, backward;
     for (const ScanRecord& scan : scans) forward.add(scan);
     for (auto it = scans.rbegin(); it != scans.rend(); ++it) backward.add(*it);
@@ -248,6 +250,216 @@ TEST(PoseFound, PositionAndYawModuloTheObjectsSymmetry) {
     EXPECT_TRUE(pose_found({{2, 1, 0}, 2.0f}, table));
 }
 
+// ---- object level on hand-made records ----
+
+/// A verified candidate (both scorings) of `object_class` that places the object at `pose`.
+CandidateRecord posed(const char* object_class, FloorPose pose, float distance = 10) {
+    CandidateRecord c = candidate(distance, object_class, true, true, 0.8, 0.8);
+    c.object_pose = pose;
+    return c;
+}
+
+/// A kept cluster whose truth is object `object` of `type` (furniture of `furniture_class`, or
+/// non-furniture for nullopt), with its candidates.
+ClusterRecord cluster_on(std::uint32_t object, const char* type, std::optional<std::string> furniture_class,
+                         std::vector<CandidateRecord> candidates) {
+    ClusterRecord cluster = make_cluster(std::move(furniture_class), true, std::nullopt, std::nullopt, std::move(candidates));
+    cluster.truth.object = object;
+    cluster.truth.share = 0.9;
+    cluster.truth.object_type = type;
+    return cluster;
+}
+
+TruthFurniture furniture(std::uint32_t label, const char* object_class, const char* type, FloorPose pose, int symmetry,
+                         bool seen = true) {
+    return {TruthObject{label, object_class, pose, symmetry, type}, seen, seen};
+}
+
+std::vector<DetectionOutcome> outcomes(const ScanRecord& scan, Method method = Method::vpod_two_way) {
+    const std::optional<std::vector<ObjectDetection>> detections = object_detections(scan, method_config(method));
+    EXPECT_TRUE(detections.has_value());
+    std::vector<DetectionOutcome> found;
+    for (const ObjectDetection& detection : detections.value_or(std::vector<ObjectDetection>{}))
+        found.push_back(detection.outcome);
+    return found;
+}
+
+ObjectLevel object_level(const std::vector<ScanRecord>& scans, Method method = Method::vpod_two_way) {
+    RocAccumulator accumulator;
+    for (const ScanRecord& scan : scans) accumulator.add(scan);
+    return accumulator.summary().objects[static_cast<std::size_t>(method)];
+}
+
+using Outcome = DetectionOutcome;
+
+TEST(ObjectLevel, AChairIsFoundWithinToleranceOnceAndASecondDetectionIsADuplicate) {
+    const FloorPose chair{{2, 1, 0}, 0.3f};
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "office_chair", chair, 1)};
+    // The chair split in two clusters, both detected: 10 cm and 15 deg off, then 5 cm off.
+    scan.clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{2.1f, 1, 0}, 0.3f + 15 * kRadPerDeg})}),
+                     cluster_on(1, "office_chair", "chair", {posed("chair", {{2.05f, 1, 0}, 0.3f})})};
+    EXPECT_EQ(outcomes(scan), (std::vector<Outcome>{Outcome::found, Outcome::duplicate}));
+    const std::optional<std::vector<ObjectDetection>> detections = object_detections(scan, method_config(Method::vpod));
+    ASSERT_TRUE(detections && detections->size() == 2);
+    EXPECT_EQ((*detections)[0].object, std::optional<std::size_t>(0));
+    EXPECT_EQ((*detections)[1].object, std::optional<std::size_t>(0));  // the same chair
+
+    const ObjectLevel level = object_level({scan});
+    EXPECT_EQ(level.scans, 1u);
+    EXPECT_EQ(level.objects, (ObjectCounts{1, 1, 1}));
+    EXPECT_DOUBLE_EQ(level.objects.recall(), 1.0);
+    EXPECT_EQ(level.detections, (DetectionCounts{2, 1, 0, 0, 0}));
+    EXPECT_EQ(level.detections.false_furniture(), 1u);
+    EXPECT_EQ(level.false_furniture_on, (std::map<std::string, std::size_t>{{"office_chair", 1}}));
+
+    // 16 cm off is not found: the chair is missed and the detection is of its class, pose off.
+    scan.clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{2.16f, 1, 0}, 0.3f})})};
+    EXPECT_EQ(outcomes(scan), std::vector<Outcome>{Outcome::wrong_pose});
+    EXPECT_EQ(object_level({scan}).objects, (ObjectCounts{1, 1, 0}));
+}
+
+TEST(ObjectLevel, YawIsComparedModuloTheObjectsSymmetry) {
+    const float half_turn = std::numbers::pi_v<float>;
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1),
+                      furniture(2, "table", "four_leg_table", {{3, 0, 0}, 0}, 2),
+                      furniture(3, "table", "round_table", {{5, 0, 0}, 0}, 0)};
+    // Each detected turned half a turn (the round table by 100 deg): a chair has a front, a
+    // rectangular table looks the same, a round one any way.
+    scan.clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{1, 0, 0}, half_turn})}),
+                     cluster_on(2, "four_leg_table", "table", {posed("table", {{3, 0, 0}, half_turn})}),
+                     cluster_on(3, "round_table", "table", {posed("table", {{5, 0, 0}, 100 * kRadPerDeg})})};
+    EXPECT_EQ(outcomes(scan), (std::vector<Outcome>{Outcome::wrong_pose, Outcome::found, Outcome::found}));
+    const ObjectLevel level = object_level({scan});
+    EXPECT_EQ(level.objects_by_class.at("chair"), (ObjectCounts{1, 1, 0}));
+    EXPECT_EQ(level.objects_by_class.at("table"), (ObjectCounts{2, 2, 2}));
+    EXPECT_EQ(level.detections_by_class.at("chair"), (DetectionCounts{1, 0, 0, 0, 1}));
+    EXPECT_EQ(level.detections_by_class.at("table"), (DetectionCounts{2, 0, 0, 0, 0}));
+}
+
+TEST(ObjectLevel, DetectionsThatMatchNoObjectAreJudgedByTheirClustersTruth) {
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1),
+                      furniture(2, "table", "desk", {{3, 0, 0}, 0}, 2)};
+    scan.clusters = {
+        cluster_on(5, "box", std::nullopt, {posed("chair", {{6, 2, 0}, 0})}),          // a chair on a box
+        cluster_on(1, "office_chair", "chair", {posed("table", {{1, 0, 0}, 0})}),      // the chair called a table
+        cluster_on(0, "", std::nullopt, {posed("table", {{0, 4, 0}, 0})}),             // a table on the floor
+        // A chair and table merged (non-furniture) whose detection does put the table right.
+        cluster_on(2, "desk", std::nullopt, {posed("table", {{3.02f, 0, 0}, 0})})};
+    EXPECT_EQ(outcomes(scan), (std::vector<Outcome>{Outcome::not_furniture, Outcome::wrong_class,
+                                                    Outcome::not_furniture, Outcome::found}));
+    const ObjectLevel level = object_level({scan});
+    EXPECT_EQ(level.objects, (ObjectCounts{2, 2, 1}));
+    EXPECT_EQ(level.detections, (DetectionCounts{4, 0, 2, 1, 0}));
+    EXPECT_EQ(level.false_furniture_on,
+              (std::map<std::string, std::size_t>{{"", 1}, {"box", 1}, {"office_chair", 1}}));
+}
+
+TEST(ObjectLevel, OnlyKeptClustersWithAVerifiedChairOrTableAreDetections) {
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1)};
+    ClusterRecord dropped = cluster_on(1, "office_chair", "chair", {posed("chair", {{1, 0, 0}, 0})});
+    dropped.kept = false;
+    CandidateRecord refused = candidate(10, "chair", false, false, 0.2, 0.1);
+    refused.object_pose = FloorPose{{1, 0, 0}, 0};
+    scan.clusters = {dropped, cluster_on(1, "office_chair", "chair", {refused}),
+                     cluster_on(4, "sofa", std::nullopt, {posed("sofa", {{1, 0, 0}, 0})})};
+    EXPECT_TRUE(outcomes(scan).empty());
+    const ObjectLevel level = object_level({scan});
+    EXPECT_EQ(level.objects, (ObjectCounts{1, 1, 0}));
+    EXPECT_EQ(level.detections.detections, 0u);
+}
+
+TEST(ObjectLevel, AnObjectNeverSeenIsInTheTotalAndCannotBeFound) {
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1, false),
+                      furniture(2, "chair", "office_chair", {{3, 0, 0}, 0}, 1)};
+    // Detected where the hidden chair stands, from a cluster of the other chair's points.
+    scan.clusters = {cluster_on(2, "office_chair", "chair", {posed("chair", {{1, 0, 0}, 0})})};
+    EXPECT_EQ(outcomes(scan), std::vector<Outcome>{Outcome::wrong_pose});
+    const ObjectLevel level = object_level({scan});
+    EXPECT_EQ(level.objects, (ObjectCounts{2, 1, 0}));
+    RocAccumulator accumulator;
+    accumulator.add(scan);
+    EXPECT_EQ(accumulator.summary().furniture_total, 2u);
+    EXPECT_EQ(accumulator.summary().furniture_seen, 1u);
+}
+
+TEST(ObjectLevel, ADetectionBelongsToTheNearestObjectItMatches) {
+    ScanRecord scan;
+    scan.furniture = {furniture(1, "chair", "stool", {{1, 0, 0}, 0}, 0), furniture(2, "chair", "stool", {{1.2f, 0, 0}, 0}, 0)};
+    scan.clusters = {cluster_on(2, "stool", "chair", {posed("chair", {{1.12f, 0, 0}, 0})}),
+                     cluster_on(1, "stool", "chair", {posed("chair", {{1.02f, 0, 0}, 0})})};
+    const std::optional<std::vector<ObjectDetection>> detections = object_detections(scan, method_config(Method::vpod_two_way));
+    ASSERT_TRUE(detections && detections->size() == 2);
+    EXPECT_EQ((*detections)[0].object, std::optional<std::size_t>(1));
+    EXPECT_EQ((*detections)[1].object, std::optional<std::size_t>(0));
+    EXPECT_EQ(object_level({scan}).objects, (ObjectCounts{2, 2, 2}));
+}
+
+TEST(ObjectLevel, ScansWhoseCandidatesCarryNoPoseAreLeftOut) {
+    ScanRecord posed_scan, unposed;
+    posed_scan.furniture = unposed.furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1)};
+    posed_scan.clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{1, 0, 0}, 0})})};
+    unposed.clusters = {cluster_on(1, "office_chair", "chair", {candidate(10, "chair", true, true, 0.8, 0.8)})};
+    EXPECT_FALSE(object_detections(unposed, method_config(Method::vpod_two_way)));
+    ScanRecord vfh = posed_scan;
+    vfh.clusters[0].nearest_full = NearestModel{10, "chair"};
+    EXPECT_FALSE(object_detections(vfh, method_config(Method::vfh_full)));  // VFH places nothing
+    const ObjectLevel level = object_level({posed_scan, unposed});
+    EXPECT_EQ(level.scans, 1u);
+    EXPECT_EQ(level.objects, (ObjectCounts{1, 1, 1}));
+}
+
+/// Three scans with every outcome, over three types.
+std::vector<ScanRecord> object_scans() {
+    std::vector<ScanRecord> scans(3);
+    scans[0].furniture = {furniture(1, "chair", "office_chair", {{1, 0, 0}, 0}, 1),
+                          furniture(2, "chair", "stool", {{2, 0, 0}, 0}, 0),
+                          furniture(3, "table", "desk", {{4, 0, 0}, 0}, 2)};
+    scans[0].clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{1, 0, 0}, 0.1f})}),
+                         cluster_on(2, "stool", "chair", {posed("table", {{2, 0, 0}, 0})}),
+                         cluster_on(3, "desk", "table", {posed("table", {{4, 0, 0}, 0})}),
+                         cluster_on(3, "desk", "table", {posed("table", {{4.1f, 0, 0}, 0})})};
+    scans[1].furniture = {furniture(1, "chair", "office_chair", {{1, 1, 0}, 0}, 1),
+                          furniture(2, "chair", "stool", {{3, 1, 0}, 0}, 0, false)};
+    scans[1].clusters = {cluster_on(1, "office_chair", "chair", {posed("chair", {{1, 1, 0}, 1.0f})}),
+                         cluster_on(7, "box", std::nullopt, {posed("chair", {{5, 5, 0}, 0})})};
+    scans[2].furniture = {furniture(1, "chair", "stool", {{0, 2, 0}, 0}, 0)};
+    scans[2].clusters = {cluster_on(1, "stool", "chair", {posed("chair", {{0, 2.1f, 0}, 2.0f})})};
+    return scans;
+}
+
+TEST(ObjectLevel, CountsPerClassAndTypeOverScans) {
+    const ObjectLevel level = object_level(object_scans());
+    EXPECT_EQ(level.scans, 3u);
+    EXPECT_EQ(level.objects, (ObjectCounts{6, 5, 3}));
+    EXPECT_EQ(level.objects_by_class.at("chair"), (ObjectCounts{5, 4, 2}));
+    EXPECT_EQ(level.objects_by_class.at("table"), (ObjectCounts{1, 1, 1}));
+    using Type = std::pair<std::string, std::string>;
+    EXPECT_EQ(level.objects_by_type, (std::map<Type, ObjectCounts>{{{"chair", "office_chair"}, {2, 2, 1}},
+                                                                   {{"chair", "stool"}, {3, 2, 1}},
+                                                                   {{"table", "desk"}, {1, 1, 1}}}));
+    // Scan 0: a duplicate table and a stool called a table; scan 1: a chair turned 57 deg and
+    // one on a box.
+    EXPECT_EQ(level.detections, (DetectionCounts{7, 1, 1, 1, 1}));
+    EXPECT_EQ(level.detections_by_class.at("table"), (DetectionCounts{3, 1, 0, 1, 0}));
+    EXPECT_EQ(level.detections_by_class.at("chair"), (DetectionCounts{4, 0, 1, 0, 1}));
+    EXPECT_EQ(level.false_furniture_on,
+              (std::map<std::string, std::size_t>{{"box", 1}, {"desk", 1}, {"office_chair", 1}, {"stool", 1}}));
+}
+
+TEST(ObjectLevel, ShardsInAnyOrderGiveTheObjectLevelOfOneRun) {
+    const std::vector<ScanRecord> scans = object_scans();
+    const ObjectLevel one_run = object_level(scans);
+    // Shards {2} and {0, 1}, read one after the other as vpod eval merge does, either way round.
+    EXPECT_EQ(object_level({scans[2], scans[0], scans[1]}), one_run);
+    EXPECT_EQ(object_level({scans[1], scans[0], scans[2]}), one_run);
+    for (const Method m : kObjectLevelMethods) EXPECT_EQ(object_level({scans[2], scans[1], scans[0]}, m), object_level(scans, m));
+}
+
 // ---- hand-built scenes, detected with the chairs-only database ----
 
 struct Evaluated {
@@ -307,8 +519,10 @@ TEST(EvaluationScenes, ALoneChairIsFoundByEveryMethodWithItsPose) {
     EXPECT_EQ(summary.max_possible_tpr, 1.0);
     for (const Method m : {Method::vpod, Method::vpod_two_way}) {
         EXPECT_EQ(summary.methods[static_cast<std::size_t>(m)].best_tpr, 1.0);
-        EXPECT_EQ(summary.objects[static_cast<std::size_t>(m)].with_pose, 1u);
-        EXPECT_EQ(summary.objects[static_cast<std::size_t>(m)].found, 1u) << method_name(m);
+        const ObjectLevel& level = summary.objects[static_cast<std::size_t>(m)];
+        EXPECT_EQ(level.scans, 1u);
+        EXPECT_EQ(level.objects, (ObjectCounts{1, 1, 1})) << method_name(m);
+        EXPECT_EQ(level.detections.false_furniture(), 0u) << method_name(m);
     }
 }
 

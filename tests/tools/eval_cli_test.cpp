@@ -73,7 +73,22 @@ TEST_F(EvalCli, ScoresEachMethodAndWritesEveryOutput) {
     for (const char* method : {"vfh_full", "vfh_full_prefilter", "vfh_partial", "vpod", "vpod_two_way"})
         for (const char* key : {"best_tpr", "fpr_at_best_tpr", "tpr_at_fpr_5", "auc"})
             EXPECT_TRUE(s["methods"][method][key].is_number()) << method << " " << key;
-    EXPECT_EQ(s["objects_found"]["vpod_two_way"]["found"], 1);
+    for (const char* method : {"vpod", "vpod_two_way"}) {
+        const nlohmann::json& objects = s["objects"][method];
+        EXPECT_EQ(objects["recall"], 1.0) << method;
+        EXPECT_EQ(objects["found"], 1) << method;
+        EXPECT_EQ(objects["seen"], 1) << method;
+        EXPECT_EQ(objects["total"], 1) << method;
+        EXPECT_EQ(objects["false_furniture"], 0) << method;  // the board fools no VPOD
+        EXPECT_EQ(objects["false_furniture_per_scan"], 0.0) << method;
+        EXPECT_EQ(objects["scans"], 2) << method;
+        EXPECT_EQ(objects["by_class"]["chair"]["found"], 1) << method;
+        EXPECT_TRUE(objects["by_class"]["table"]["recall"].is_null()) << method;  // no table seen
+        EXPECT_EQ(objects["by_type"], nlohmann::json::parse(R"([{"class": "chair", "type": "four_leg_chair",
+                                                                 "recall": 1.0, "found": 1, "seen": 1, "total": 1}])"))
+            << method;
+    }
+    EXPECT_EQ(s["furniture_objects"]["total"], 1);
     EXPECT_EQ(lines("all").size(), 2u);
     const std::string csv = slurp(dir_ / "all" / "roc.csv");
     EXPECT_EQ(csv.rfind("method,threshold,true_positives,false_positives,positives,negatives,tpr,fpr\n", 0), 0u);
@@ -89,6 +104,32 @@ TEST_F(EvalCli, ScoresEachMethodAndWritesEveryOutput) {
     EXPECT_NE(slurp(dir_ / "all" / "report.md").find("| vpod_two_way | 100.0 %"), std::string::npos);
     EXPECT_EQ(slurp(dir_ / "all" / "roc.png").substr(1, 3), "PNG");
     EXPECT_NE(slurp(dir_ / "all" / "roc.svg").find("<svg"), std::string::npos);
+}
+
+TEST_F(EvalCli, TheReportAndSummaryLeadWithObjectRecall) {
+    const test::RunResult result = run(eval("all", "--threads 1"));
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_NE(result.out.find("vpod_two_way object recall 1.000 (1 of 1 chairs and tables seen), 0.00 false furniture per scan"),
+              std::string::npos)
+        << result.out;
+    const std::string report = slurp(dir_ / "all" / "report.md");
+    const std::size_t first = report.find("\n## ");
+    ASSERT_NE(first, std::string::npos) << report;
+    const std::size_t second = report.find("\n## ", first + 1);
+    const std::string section = report.substr(first + 1, second - first);
+    EXPECT_EQ(section.rfind("## Objects found\n", 0), 0u) << report;
+    EXPECT_NE(section.find("**Object recall 100.0 %** (1 of 1 chairs and tables seen), **0.00 false furniture per scan**"),
+              std::string::npos)
+        << section;
+    EXPECT_NE(section.find("| vpod_two_way | 100.0 % | 1 / 1 | 0.00 | 0 | 0 | 0 | 0 | 0 |"), std::string::npos) << section;
+    EXPECT_NE(section.find("| chair | four_leg_chair | 1 / 1 | 1 / 1 (100.0 %) | 1 / 1 (100.0 %) |"), std::string::npos)
+        << section;
+    EXPECT_EQ(report.substr(second + 1).rfind("## Clusters: the paper's ROC", 0), 0u) << report;
+    // summary.json too: the object level is its first key, the paper's ROC after it.
+    const nlohmann::ordered_json s = nlohmann::ordered_json::parse(slurp(dir_ / "all" / "summary.json"));
+    ASSERT_FALSE(s.empty());
+    EXPECT_EQ(s.begin().key(), "objects");
+    EXPECT_EQ(s["objects"].begin().key(), "vpod_two_way");
 }
 
 TEST_F(EvalCli, MergedShardsGiveTheUnshardedReport) {

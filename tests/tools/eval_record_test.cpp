@@ -14,7 +14,7 @@ ScanRecord sample_record() {
     ClusterRecord cluster;
     cluster.cluster = 3;
     cluster.points = 812;
-    cluster.truth = {4, 0.75, "chair"};
+    cluster.truth = {4, 0.75, "chair", "office_chair"};
     cluster.kept = true;
     cluster.nearest_full = NearestModel{0.25f, "chair"};
     cluster.nearest_any = NearestModel{0.125f, "table"};
@@ -29,7 +29,8 @@ ScanRecord sample_record() {
     cluster.candidates.push_back(chair);
     record.clusters.push_back(cluster);
     record.clusters.push_back(ClusterRecord{});
-    record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1}, true});
+    record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1, "office_chair"}, true, true});
+    record.furniture.push_back({TruthObject{6, "table", FloorPose{{3.0f, 1.0f, 0.0f}, 0.0f}, 0, "round_table"}, false, false});
     return record;
 }
 
@@ -45,7 +46,13 @@ TEST(EvalRecord, ALineReadsBackToTheSameRecord) {
     ASSERT_TRUE(read.clusters[0].candidates[1].object_pose.has_value());
     EXPECT_FLOAT_EQ(read.clusters[0].candidates[1].object_pose->position.y(), -2.0f);
     EXPECT_FALSE(read.clusters[1].nearest_full.has_value());
-    EXPECT_EQ(read.furniture.at(0).object.label, 4u);
+    EXPECT_EQ(read.clusters[0].truth.object_type, "office_chair");
+    ASSERT_EQ(read.furniture.size(), 2u);
+    EXPECT_EQ(read.furniture[0].object.label, 4u);
+    EXPECT_EQ(read.furniture[0].object.type, "office_chair");
+    EXPECT_TRUE(read.furniture[0].seen);
+    EXPECT_EQ(read.furniture[1].object.type, "round_table");
+    EXPECT_FALSE(read.furniture[1].seen);
 }
 
 /// The message scan_record_from_json gives for `line`, or "" when it accepts it.
@@ -85,8 +92,21 @@ TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
     line["clusters"][0]["candidates"][0][3] = 1.5;
     EXPECT_EQ(refusal(line), "/clusters/0/candidates/0/3: not in [0, 1]");
     line = good;
+    line["furniture"][0]["class"] = "other";
+    EXPECT_EQ(refusal(line), "/furniture/0/class: not chair or table");
+    line = good;
+    line["furniture"][0]["seen"] = false;
+    EXPECT_EQ(refusal(line), "/furniture/0/own_cluster: true for an object not seen");
+    line = good;
+    line["clusters"][0].erase("type");
+    EXPECT_EQ(refusal(line), "/clusters/0: missing \"type\"");
+    line = good;
     line.erase("record");  // a line of an older vpod
     EXPECT_NE(refusal(line).find("run the evaluation again"), std::string::npos) << refusal(line);
+    line = good;
+    line["record"] = 2;  // before the object level's types
+    EXPECT_EQ(refusal(line), "/record: record format 2, this build reads 3 (results of another vpod version: run the "
+                             "evaluation again)");
     EXPECT_EQ(refusal(nlohmann::json::array()), "/: missing \"clusters\"");
     EXPECT_EQ(refusal(good), "");
 }

@@ -41,6 +41,7 @@ namespace vpod::cli {
 namespace {
 
 using nlohmann::json;
+using nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 /// Exit status of a run in which some scans failed: this plus their number, at most 100.
@@ -79,6 +80,9 @@ int symmetry_of(const std::string& type) {
     return 1;
 }
 
+/// TruthObject::type of a mesh: its file's name without the extension ("meshes/chair_02.obj": "chair_02").
+std::string mesh_type(const std::string& mesh_path) { return fs::path(mesh_path).stem().string(); }
+
 constexpr float kRadPerDeg = static_cast<float>(std::numbers::pi / 180);
 
 /// A scan with its label field and its ground truth.
@@ -97,8 +101,8 @@ TruthScan scan_scene_file(const fs::path& path) {
         const scanner::SceneObject& object = loaded.scene.objects[i];
         const auto* builtin = std::get_if<scanner::BuiltinSource>(&object.source);
         scan.objects.push_back({static_cast<std::uint32_t>(i + 1), std::string(scanner::class_name(object.object_class)),
-                                {object.position, object.yaw_deg * kRadPerDeg},
-                                builtin ? symmetry_of(builtin->type) : 1});
+                                {object.position, object.yaw_deg * kRadPerDeg}, builtin ? symmetry_of(builtin->type) : 1,
+                                builtin ? builtin->type : mesh_type(std::get<scanner::MeshSource>(object.source).path)});
     }
     return scan;
 }
@@ -114,10 +118,11 @@ std::vector<TruthObject> read_truth_objects(const json& truth, const fs::path& t
     try {
         for (const json& object : truth.at("objects")) {
             const json& p = object.at("position");
+            const std::string type = object.at("type").get<std::string>();
             objects.push_back({object.at("id").get<std::uint32_t>(), object.at("class").get<std::string>(),
                                {{p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>()},
                                 object.at("yaw_deg").get<float>() * kRadPerDeg},
-                               symmetry_of(object.at("type").get<std::string>())});
+                               symmetry_of(type), type == "mesh" ? mesh_type(object.at("mesh").get<std::string>()) : type});
         }
     } catch (const json::exception& error) {
         throw IoError(truth_path, std::string("not a vpod ground truth: ") + error.what());
@@ -237,9 +242,71 @@ std::string roc_csv(const EvaluationSummary& summary) {
     return csv;
 }
 
-json summary_json(const Outcome& outcome, const RunConfig& run) {
+/// A rate, or null when its denominator is 0 (nothing to measure, not a rate of 0).
+json rate_json(std::size_t count, std::size_t total) {
+    return total == 0 ? json(nullptr) : json(static_cast<double>(count) / static_cast<double>(total));
+}
+
+ordered_json object_counts_json(const ObjectCounts& counts) {
+    return {{"recall", rate_json(counts.found, counts.seen)},
+            {"found", counts.found},
+            {"seen", counts.seen},
+            {"total", counts.total}};
+}
+
+ordered_json detection_counts_json(const DetectionCounts& counts, std::size_t scans) {
+    return {{"false_furniture_per_scan", rate_json(counts.false_furniture(), scans)},
+            {"false_furniture", counts.false_furniture()},
+            {"detections", counts.detections},
+            {"false_furniture_kinds",
+             {{"duplicate", counts.duplicates},
+              {"not_furniture", counts.not_furniture},
+              {"wrong_class", counts.wrong_class},
+              {"wrong_pose", counts.wrong_pose}}}};
+}
+
+/// What holds most of a false detection's cluster, by ObjectLevel::false_furniture_on's key.
+std::string truth_type_name(const std::string& type) { return type.empty() ? "(no object)" : type; }
+
+/// The counts of `key` in one of ObjectLevel's maps; zeros when it has none.
+template <class Key, class Counts>
+const Counts& counts_of(const std::map<Key, Counts>& counts, const Key& key) {
+    static const Counts none{};
+    const auto found = counts.find(key);
+    return found == counts.end() ? none : found->second;
+}
+
+ordered_json object_level_json(const ObjectLevel& level) {
+    ordered_json result = object_counts_json(level.objects);
+    result.update(detection_counts_json(level.detections, level.scans));
+    result["scans"] = level.scans;
+    ordered_json by_class = ordered_json::object();
+    for (const std::string object_class : {"chair", "table"}) {
+        ordered_json entry = object_counts_json(counts_of(level.objects_by_class, object_class));
+        entry.update(detection_counts_json(counts_of(level.detections_by_class, object_class), level.scans));
+        by_class[object_class] = std::move(entry);
+    }
+    result["by_class"] = std::move(by_class);
+    ordered_json by_type = ordered_json::array();
+    for (const auto& [key, counts] : level.objects_by_type) {
+        ordered_json entry = {{"class", key.first}, {"type", key.second}};
+        entry.update(object_counts_json(counts));
+        by_type.push_back(std::move(entry));
+    }
+    result["by_type"] = std::move(by_type);
+    ordered_json on = ordered_json::object();
+    for (const auto& [type, count] : level.false_furniture_on) on[truth_type_name(type)] = count;
+    result["false_furniture_on"] = std::move(on);
+    return result;
+}
+
+/// Object level first (what a user of the detector sees), then the paper's cluster ROC.
+ordered_json summary_json(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
-    json methods = json::object();
+    ordered_json objects = ordered_json::object();
+    for (const Method m : kObjectLevelMethods)
+        objects[std::string(method_name(m))] = object_level_json(s.objects[static_cast<std::size_t>(m)]);
+    ordered_json methods = ordered_json::object();
     for (std::size_t m = 0; m < kMethods; ++m) {
         const MethodSummary& x = s.methods[m];
         methods[std::string(method_name(static_cast<Method>(m)))] = {{"best_tpr", x.best_tpr},
@@ -248,24 +315,16 @@ json summary_json(const Outcome& outcome, const RunConfig& run) {
                                                                       {"tpr_at_fpr_5", x.tpr_at_fpr_5},
                                                                       {"auc", x.auc}};
     }
-    json objects = json::object();
-    for (const Method m : {Method::vpod, Method::vpod_two_way}) {
-        const ObjectLevel& level = s.objects[static_cast<std::size_t>(m)];
-        objects[std::string(method_name(m))] = {
-            {"found", level.found},
-            {"with_pose", level.with_pose},
-            {"recall", level.with_pose ? json(static_cast<double>(level.found) / static_cast<double>(level.with_pose))
-                                       : json(nullptr)}};
-    }
-    return {{"methods", std::move(methods)},
-            {"max_possible_tpr", s.max_possible_tpr},
+    return {{"objects", std::move(objects)},
             {"scans", s.scans},
             {"failed_scans", outcome.failed.size()},
+            {"furniture_objects",
+             {{"total", s.furniture_total}, {"seen", s.furniture_seen}, {"with_own_cluster", s.furniture_with_own_cluster}}},
+            {"methods", std::move(methods)},
+            {"max_possible_tpr", s.max_possible_tpr},
             {"clusters", {{"furniture", s.furniture_clusters}, {"other", s.other_clusters}}},
-            {"furniture_objects", {{"seen", s.furniture_seen}, {"with_own_cluster", s.furniture_with_own_cluster}}},
-            {"objects_found", std::move(objects)},
             {"fingerprint", run.fingerprint},
-            {"configuration", run.document.at("configuration")}};
+            {"configuration", ordered_json(run.document.at("configuration"))}};
 }
 
 void write_figure(const EvaluationSummary& s, const fs::path& out) {
@@ -294,6 +353,97 @@ void write_figure(const EvaluationSummary& s, const fs::path& out) {
 
 std::string percent(double rate) { return format("%.1f %%", 100 * rate); }
 
+std::string count_of(std::size_t count, std::size_t total) { return std::to_string(count) + " / " + std::to_string(total); }
+
+/// "0.13": a count per scan; "-" for no scan.
+std::string per_scan(std::size_t count, std::size_t scans) {
+    return scans == 0 ? "-" : format("%.2f", static_cast<double>(count) / static_cast<double>(scans));
+}
+
+/// "3 / 12 (25.0 %)", or "0 / 0" when none was seen.
+std::string found_text(const ObjectCounts& counts) {
+    return count_of(counts.found, counts.seen) + (counts.seen ? " (" + percent(counts.recall()) + ")" : "");
+}
+
+/// The report's first section: object recall and false furniture per scan, per class and type.
+void report_objects(std::ostringstream& r, const EvaluationSummary& s) {
+    const ObjectLevel& headline = s.objects[static_cast<std::size_t>(Method::vpod_two_way)];
+    r << "## Objects found\n\n";
+    if (headline.scans == 0) {
+        r << "Object recall: not available (the database's full models carry no object pose: rebuild it with this "
+             "version).\n\n";
+        return;
+    }
+    r << "**Object recall " << percent(headline.objects.recall()) << "** (" << headline.objects.found << " of "
+      << headline.objects.seen << " chairs and tables seen), **" << per_scan(headline.detections.false_furniture(), headline.scans)
+      << " false furniture per scan** (" << headline.detections.false_furniture() << " in " << headline.scans
+      << " scans): vpod_two_way, the detector's default, at its operating point.\n\n"
+      << "A chair or table is found when a detection of its class puts it within "
+      << format("%.0f", 100 * kFoundPositionM) << " cm (3-D) and " << format("%.0f", kFoundYawDeg)
+      << " deg of yaw (modulo its symmetry), each by one detection. Seen: with points in some cluster ("
+      << s.furniture_seen << " of the " << s.furniture_total << " in the ground truth). False furniture: every "
+      << "other detection of a chair or table, a second one of a found object (duplicate), or one that matches no "
+         "object: on a cluster that is not furniture, of the other class, or of its class with the pose off (a "
+         "true positive of the cluster ROC below, which judges the class alone).\n\n";
+    if (headline.scans < s.scans)
+        r << "Scored on " << headline.scans << " of the " << s.scans << " scans: the others' candidates carry no object "
+          << "pose.\n\n";
+
+    r << "| method | recall | found / seen | false furniture per scan | false furniture | duplicate | not furniture | "
+         "wrong class | wrong pose |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const Method m : kObjectLevelMethods) {
+        const ObjectLevel& level = s.objects[static_cast<std::size_t>(m)];
+        const DetectionCounts& d = level.detections;
+        r << "| " << method_name(m) << " | " << percent(level.objects.recall()) << " | "
+          << count_of(level.objects.found, level.objects.seen) << " | " << per_scan(d.false_furniture(), level.scans)
+          << " | " << d.false_furniture() << " | " << d.duplicates << " | " << d.not_furniture << " | " << d.wrong_class
+          << " | " << d.wrong_pose << " |\n";
+    }
+
+    r << "\n| class | seen / total";
+    for (const Method m : kObjectLevelMethods) r << " | " << method_name(m) << " found";
+    for (const Method m : kObjectLevelMethods) r << " | " << method_name(m) << " false per scan";
+    r << " |\n|---|---|---|---|---|---|\n";
+    for (const std::string object_class : {"chair", "table"}) {
+        const ObjectCounts& counts = counts_of(headline.objects_by_class, object_class);
+        r << "| " << object_class << " | " << count_of(counts.seen, counts.total);
+        for (const Method m : kObjectLevelMethods)
+            r << " | " << found_text(counts_of(s.objects[static_cast<std::size_t>(m)].objects_by_class, object_class));
+        for (const Method m : kObjectLevelMethods) {
+            const ObjectLevel& level = s.objects[static_cast<std::size_t>(m)];
+            r << " | " << per_scan(counts_of(level.detections_by_class, object_class).false_furniture(), level.scans);
+        }
+        r << " |\n";
+    }
+
+    r << "\n| class | type | seen / total";
+    for (const Method m : kObjectLevelMethods) r << " | " << method_name(m) << " found";
+    r << " |\n|---|---|---|---|---|\n";
+    for (const auto& [key, counts] : headline.objects_by_type) {
+        r << "| " << key.first << " | " << (key.second.empty() ? "(unknown)" : key.second) << " | "
+          << count_of(counts.seen, counts.total);
+        for (const Method m : kObjectLevelMethods)
+            r << " | " << found_text(counts_of(s.objects[static_cast<std::size_t>(m)].objects_by_type, key));
+        r << " |\n";
+    }
+
+    std::set<std::string> under_false;
+    for (const Method m : kObjectLevelMethods)
+        for (const auto& [type, count] : s.objects[static_cast<std::size_t>(m)].false_furniture_on) under_false.insert(type);
+    if (!under_false.empty()) {
+        r << "\nFalse furniture by what holds most of its cluster:\n\n| object type";
+        for (const Method m : kObjectLevelMethods) r << " | " << method_name(m);
+        r << " |\n|---|---|---|\n";
+        for (const std::string& type : under_false) {
+            r << "| " << truth_type_name(type);
+            for (const Method m : kObjectLevelMethods)
+                r << " | " << counts_of(s.objects[static_cast<std::size_t>(m)].false_furniture_on, type);
+            r << " |\n";
+        }
+    }
+    r << "\n";
+}
+
 std::string report_md(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
     const auto& m = s.methods;
@@ -303,23 +453,18 @@ std::string report_md(const Outcome& outcome, const RunConfig& run) {
     const MethodSummary& vpod2 = m[static_cast<std::size_t>(Method::vpod_two_way)];
     const double best = s.max_possible_tpr;
     std::ostringstream r;
-    r << "# VPOD evaluation\n\n"
-      << s.scans << " scans (" << outcome.failed.size() << " failed), " << s.furniture_clusters << " furniture and "
-      << s.other_clusters << " other clusters; " << s.furniture_seen << " chairs and tables seen, "
-      << s.furniture_with_own_cluster << " with a cluster of their own: the best possible TPR (dashed line) is "
-      << percent(s.max_possible_tpr) << ".\n\n"
+    r << "# VPOD evaluation\n\n" << s.scans << " scans (" << outcome.failed.size() << " failed).\n\n";
+    report_objects(r, s);
+    r << "## Clusters: the paper's ROC (V, Fig. 7)\n\n"
+      << s.furniture_clusters << " furniture and " << s.other_clusters << " other clusters; " << s.furniture_seen
+      << " chairs and tables seen, " << s.furniture_with_own_cluster
+      << " with a cluster of their own: the best possible TPR (dashed line) is " << percent(s.max_possible_tpr) << ".\n\n"
       << "![ROC](roc.svg)\n\n"
       << "| method | best TPR | FPR at best TPR | TPR at 5 % FPR | AUC |\n|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < kMethods; ++i)
         r << "| " << method_name(static_cast<Method>(i)) << " | " << percent(m[i].best_tpr) << " | "
           << percent(m[i].fpr_at_best_tpr) << " | " << percent(m[i].tpr_at_fpr_5) << " | " << format("%.3f", m[i].auc)
           << " |\n";
-    const ObjectLevel& objects = s.objects[static_cast<std::size_t>(Method::vpod_two_way)];
-    r << "\nObject level (VPOD two-way at the detector's operating point, pose within 15 cm and 20 deg): ";
-    if (objects.with_pose)
-        r << objects.found << " of " << objects.with_pose << " chairs and tables found.\n";
-    else
-        r << "not available (the database's full models carry no object pose: rebuild it with this version).\n";
 
     const MethodSummary& prefiltered = m[static_cast<std::size_t>(Method::vfh_full_prefilter)];
     r << "\n## Ours beside the paper's (V-A, Fig. 7)\n\n| claim | paper | ours |\n|---|---|---|\n"
@@ -380,6 +525,13 @@ std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& 
     write_figure(outcome.summary, out);
     write_file_atomically(out / "report.md", report_md(outcome, run));
     const EvaluationSummary& s = outcome.summary;
+    for (const Method m : kObjectLevelMethods) {
+        const ObjectLevel& level = s.objects[static_cast<std::size_t>(m)];
+        if (level.scans == 0) continue;
+        std::printf("%-12s object recall %.3f (%zu of %zu chairs and tables seen), %s false furniture per scan\n",
+                    std::string(method_name(m)).c_str(), level.objects.recall(), level.objects.found, level.objects.seen,
+                    per_scan(level.detections.false_furniture(), level.scans).c_str());
+    }
     std::printf("%zu scans (%zu failed), %zu furniture / %zu other clusters, best possible TPR %.3f\n", s.scans,
                 outcome.failed.size(), s.furniture_clusters, s.other_clusters, s.max_possible_tpr);
     for (std::size_t m = 0; m < kMethods; ++m)

@@ -93,19 +93,22 @@ json scan_record_json(const ScanRecord& record) {
                             {"object", c.truth.object},
                             {"share", c.truth.share},
                             {"truth", c.truth.furniture_class ? json(*c.truth.furniture_class) : json(nullptr)},
+                            {"type", c.truth.object_type},
                             {"kept", c.kept},
                             {"full", nearest_json(c.nearest_full)},
                             {"any", nearest_json(c.nearest_any)},
                             {"candidates", std::move(candidates)}});
     }
     json furniture = json::array();
-    for (const SeenFurniture& f : record.furniture) {
+    for (const TruthFurniture& f : record.furniture) {
         const FloorPose& pose = f.object.pose;
         furniture.push_back({{"id", f.object.label},
                              {"class", f.object.object_class},
+                             {"type", f.object.type},
                              {"position", {pose.position.x(), pose.position.y(), pose.position.z()}},
                              {"yaw_rad", pose.yaw_rad},
                              {"symmetry", f.object.symmetry},
+                             {"seen", f.seen},
                              {"own_cluster", f.own_cluster}});
     }
     return {{"record", kScanRecordFormat}, {"clusters", std::move(clusters)}, {"furniture", std::move(furniture)}};
@@ -130,6 +133,7 @@ ScanRecord scan_record_from_json(const json& line) {
         cluster.truth.share = r.at("share").fraction(r.get(c, "share"));
         if (const json& truth = r.get(c, "truth"); !truth.is_null())
             cluster.truth.furniture_class = r.at("truth").value<std::string>(truth);
+        cluster.truth.object_type = r.at("type").value<std::string>(r.get(c, "type"));
         cluster.kept = r.at("kept").value<bool>(r.get(c, "kept"));
         cluster.nearest_full = nearest_from(r.at("full"), r.get(c, "full"));
         cluster.nearest_any = nearest_from(r.at("any"), r.get(c, "any"));
@@ -159,14 +163,19 @@ ScanRecord scan_record_from_json(const json& line) {
     for (std::size_t i = 0; i < furniture_list.size(); ++i) {
         const Reader r = furniture.at(i);
         const json& f = furniture_list[i];
-        SeenFurniture seen;
-        seen.object.label = r.at("id").value<std::uint32_t>(r.get(f, "id"));
-        seen.object.object_class = r.at("class").value<std::string>(r.get(f, "class"));
-        seen.object.pose = pose_from(r.at("position"), r.at("position").array(r.get(f, "position")), r.get(f, "yaw_rad"));
-        seen.object.symmetry = r.at("symmetry").value<int>(r.get(f, "symmetry"));
-        if (seen.object.symmetry < 0) r.at("symmetry").fail("negative");
-        seen.own_cluster = r.at("own_cluster").value<bool>(r.get(f, "own_cluster"));
-        record.furniture.push_back(std::move(seen));
+        TruthFurniture furniture_object;
+        TruthObject& object = furniture_object.object;
+        object.label = r.at("id").value<std::uint32_t>(r.get(f, "id"));
+        object.object_class = r.at("class").value<std::string>(r.get(f, "class"));
+        if (!is_furniture_class(object.object_class)) r.at("class").fail("not chair or table");
+        object.type = r.at("type").value<std::string>(r.get(f, "type"));
+        object.pose = pose_from(r.at("position"), r.at("position").array(r.get(f, "position")), r.get(f, "yaw_rad"));
+        object.symmetry = r.at("symmetry").value<int>(r.get(f, "symmetry"));
+        if (object.symmetry < 0) r.at("symmetry").fail("negative");
+        furniture_object.seen = r.at("seen").value<bool>(r.get(f, "seen"));
+        furniture_object.own_cluster = r.at("own_cluster").value<bool>(r.get(f, "own_cluster"));
+        if (furniture_object.own_cluster && !furniture_object.seen) r.at("own_cluster").fail("true for an object not seen");
+        record.furniture.push_back(std::move(furniture_object));
     }
     return record;
 }

@@ -27,6 +27,18 @@
 // furniture cluster given the other furniture class is neither. The sweep visits every distance
 // at which some cluster's outcome changes, so the curve is exact (no grid whose resolution
 // would hide a step), at O(E log E) for E changes, a few per cluster.
+//
+// Object level (ObjectLevel), what a user of the detector sees, for vpod and vpod_two_way at the
+// detector's operating point (every candidate the detector kept, no threshold): a detection is
+// a kept cluster whose decision is a chair or a table, placed by the chosen candidate's object
+// pose. It matches a chair or table of its class when it is within kFoundPositionM (3-D) and
+// kFoundYawDeg of yaw, modulo the object's symmetry (pose_found), and belongs to the nearest
+// seen object (points in some cluster) it matches, ties to the lower label. An object is found
+// when some detection belongs to it: the first in cluster order finds it, the others are
+// duplicates. Every detection but those that find an object is false furniture: a duplicate, or
+// one that matches no object, judged by its cluster's truth: not furniture (clutter, a wall, the
+// floor, a merged chair and table), the wrong class, or the right class with the pose off.
+// Recall = objects found / objects seen; the chairs and tables never seen are in the total.
 
 #include "vpod/engine/decision.hpp"
 #include "vpod/engine/detector.hpp"
@@ -36,10 +48,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace vpod {
@@ -65,6 +79,9 @@ struct TruthObject {
     /// Turning it by 360 deg / symmetry maps it onto itself: 1 (a chair), 2 (a rectangular
     /// table), 0 for any angle (a round table or stool): yaw errors are taken modulo this.
     int symmetry = 1;
+    /// What it is, for the per-type counts: the builtin type ("office_chair") or the mesh file's
+    /// name without its extension; "" when unknown.
+    std::string type{};
 };
 
 struct ClusterTruth {
@@ -72,6 +89,8 @@ struct ClusterTruth {
     double share = 0;          ///< its fraction of the cluster's points
     /// The object's class when the cluster is furniture (rule above); nullopt: non-furniture.
     std::optional<std::string> furniture_class;
+    /// The object's TruthObject::type; "" when it is not among the objects (the floor).
+    std::string object_type{};
 };
 
 /// The rule above. `labels` is the scan's label field, `points` the cluster's input indices
@@ -120,15 +139,16 @@ struct ClusterRecord {
     std::vector<CandidateRecord> candidates;   ///< by ascending VFH distance, as the detector's
 };
 
-/// A furniture object of the ground truth that has points in some cluster (one "seen").
-struct SeenFurniture {
+/// A chair or table of the ground truth.
+struct TruthFurniture {
     TruthObject object;
-    bool own_cluster = false;  ///< it is the furniture truth of at least one cluster
+    bool seen = false;         ///< it has points in some cluster
+    bool own_cluster = false;  ///< it is the furniture truth of at least one cluster (so seen)
 };
 
 struct ScanRecord {
     std::vector<ClusterRecord> clusters;
-    std::vector<SeenFurniture> furniture;
+    std::vector<TruthFurniture> furniture;  ///< every chair and table of the ground truth, by label
 };
 
 /// The record of one scan: `result` must come from `detector` run with report_prefiltered on
@@ -190,20 +210,52 @@ struct MethodSummary {
     double auc = 0;
 };
 
-/// Object level (Detector's operating point, t = infinity): a seen furniture object is found
-/// when some cluster of its scan gets its class with an object pose within 15 cm (3-D) and 20
-/// deg of yaw (modulo its symmetry).
-struct ObjectLevel {
-    std::size_t found = 0;
-    std::size_t with_pose = 0;  ///< seen objects whose scan's candidates carry object poses
+/// Chairs and tables of the ground truth (object level, rule above).
+struct ObjectCounts {
+    std::size_t total = 0;
+    std::size_t seen = 0;   ///< with points in some cluster
+    std::size_t found = 0;  ///< seen and found by a detection
+    /// found / seen; 0 when none was seen.
+    double recall() const;
+    bool operator==(const ObjectCounts&) const = default;
 };
+
+/// The detections at the operating point: each finds an object or is false furniture of one kind.
+struct DetectionCounts {
+    std::size_t detections = 0;
+    std::size_t duplicates = 0;     ///< it belongs to an object another detection found
+    std::size_t not_furniture = 0;  ///< it matches no object, and its cluster is non-furniture
+    std::size_t wrong_class = 0;    ///< it matches no object, its cluster is of the other class
+    std::size_t wrong_pose = 0;     ///< it matches no object, its cluster is of its class
+    std::size_t false_furniture() const { return duplicates + not_furniture + wrong_class + wrong_pose; }
+    bool operator==(const DetectionCounts&) const = default;
+};
+
+/// Object level of one method over the scans whose candidates all carry object poses (a
+/// database without object frames gives none: such scans are left out, not counted as misses).
+struct ObjectLevel {
+    std::size_t scans = 0;  ///< scans scored
+    ObjectCounts objects;
+    DetectionCounts detections;
+    std::map<std::string, ObjectCounts> objects_by_class;         ///< "chair", "table"
+    std::map<std::string, DetectionCounts> detections_by_class;   ///< by the detection's class
+    /// By (class, TruthObject::type).
+    std::map<std::pair<std::string, std::string>, ObjectCounts> objects_by_type;
+    /// False furniture by the type of the object holding most of its cluster (ClusterTruth::object_type).
+    std::map<std::string, std::size_t> false_furniture_on;
+    bool operator==(const ObjectLevel&) const = default;
+};
+
+/// Methods with an object level: the others have no pose.
+inline constexpr std::array<Method, 2> kObjectLevelMethods{Method::vpod_two_way, Method::vpod};
 
 struct EvaluationSummary {
     std::array<MethodSummary, kMethods> methods;  ///< indexed by Method
-    std::array<ObjectLevel, kMethods> objects;    ///< vpod and vpod_two_way only (no pose else)
+    std::array<ObjectLevel, kMethods> objects;    ///< indexed by Method: kObjectLevelMethods only
     std::size_t scans = 0;
     std::size_t furniture_clusters = 0;
     std::size_t other_clusters = 0;
+    std::size_t furniture_total = 0;  ///< chairs and tables of the ground truth
     std::size_t furniture_seen = 0;
     std::size_t furniture_with_own_cluster = 0;
     /// The paper's dashed line: furniture_with_own_cluster / furniture_seen (0 when none seen).
@@ -216,6 +268,24 @@ inline constexpr float kFoundYawDeg = 20.0f;
 /// Whether `estimate` is within kFoundPositionM and kFoundYawDeg of `truth`, yaw modulo its
 /// symmetry.
 bool pose_found(const FloorPose& estimate, const TruthObject& truth);
+
+/// What a detection amounts to against the ground truth (the rule above).
+enum class DetectionOutcome : std::uint8_t { found, duplicate, not_furniture, wrong_class, wrong_pose };
+
+/// A detection at the operating point.
+struct ObjectDetection {
+    std::size_t cluster = 0;  ///< index into ScanRecord::clusters
+    std::string object_class;
+    FloorPose pose;
+    DetectionOutcome outcome = DetectionOutcome::found;
+    /// The object it belongs to (found and duplicate): an index into ScanRecord::furniture.
+    std::optional<std::size_t> object;
+};
+
+/// The detections `method` makes in `scan`, in cluster order, each judged by the rule above;
+/// nullopt when a candidate of a cluster it classifies carries no object pose (a database
+/// without object frames; the VFH methods' nearest models never carry one).
+std::optional<std::vector<ObjectDetection>> object_detections(const ScanRecord& scan, const MethodConfig& method);
 
 /// Collects scan records one at a time (merge streams them from the results files) and keeps
 /// only counters and each cluster's outcome changes, a few bytes each. The summary depends on
