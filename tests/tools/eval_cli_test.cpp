@@ -132,6 +132,28 @@ TEST_F(EvalCli, TheReportAndSummaryLeadWithObjectRecall) {
     EXPECT_EQ(s["objects"].begin().key(), "vpod_two_way");
 }
 
+TEST_F(EvalCli, AMeshObjectCountsUnderItsFilesNameFromASceneOrAScan) {
+    // A tetrahedron table no database entry resembles, beside the chair.
+    const std::filesystem::path meshes = dir_ / "mesh_scenes" / "meshes";
+    std::filesystem::create_directories(meshes);
+    std::ofstream(meshes / "tetra.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::ofstream(dir_ / "mesh_scenes" / "tetra.json")
+        << R"({"sensor": {"position": [0, 0, 1.5]}, "objects": [{"mesh": "meshes/tetra.obj", "scale": 0.6, "class": "table",
+               "position": [2.5, -0.8, 0]}]})";
+    const std::string expected = R"([{"class": "table", "type": "tetra", "recall": 0.0, "found": 0, "seen": 1, "total": 1}])";
+    test::RunResult result = run("eval --scenes " + (dir_ / "mesh_scenes").string() + " --db " + db_ + " --out " +
+                                 (dir_ / "from_scene").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_EQ(summary("from_scene")["objects"]["vpod_two_way"]["by_type"], nlohmann::json::parse(expected));
+
+    std::filesystem::create_directories(dir_ / "scans");
+    result = run("scan " + (dir_ / "mesh_scenes" / "tetra.json").string() + " --out " + (dir_ / "scans" / "tetra.pcd").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    result = run("eval --scenes " + (dir_ / "scans").string() + " --db " + db_ + " --out " + (dir_ / "from_scan").string());
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_EQ(summary("from_scan")["objects"]["vpod_two_way"]["by_type"], nlohmann::json::parse(expected));
+}
+
 TEST_F(EvalCli, MergedShardsGiveTheUnshardedReport) {
     ASSERT_EQ(run(eval("all", "--threads 1")).status, 0);
     for (const char* shard : {"0/2", "1/2"}) {

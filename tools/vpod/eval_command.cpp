@@ -243,8 +243,8 @@ std::string roc_csv(const EvaluationSummary& summary) {
 }
 
 /// A rate, or null when its denominator is 0 (nothing to measure, not a rate of 0).
-json rate_json(std::size_t count, std::size_t total) {
-    return total == 0 ? json(nullptr) : json(static_cast<double>(count) / static_cast<double>(total));
+ordered_json rate_json(std::size_t count, std::size_t total) {
+    return total == 0 ? ordered_json(nullptr) : ordered_json(static_cast<double>(count) / static_cast<double>(total));
 }
 
 ordered_json object_counts_json(const ObjectCounts& counts) {
