@@ -1,17 +1,22 @@
 // The synthetic laser: rays per second of one full default pan-tilt sweep (1081 x 161 =
 // 174,041 rays) of an office-like room, on 1 and 2 threads, with and without the mixed-pixel
-// edge probe (a second ray per beam). items/s counts beams, not probes.
+// edge probe (a second ray per beam). items/s counts beams, not probes. BM_ScanOfficeProfile
+// scans data/office30/office_01 with each sensor profile, where the scene's sensor stands.
 //
 // The room is built here from boxes and faceted cylinders (about 3,100 triangles): walls,
 // a desk with side panels, four box "chairs" on posts, a shelf, crates and a bin.
 
 #include "vpod/scanner/scanner.hpp"
+#include "vpod/scanner/scene.hpp"
+#include "vpod/scanner/sensor_profiles.hpp"
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <string>
 #include <numbers>
 #include <vector>
 
@@ -122,6 +127,34 @@ void BM_ScanOffice(benchmark::State& state) {
 BENCHMARK(BM_ScanOffice)
     ->ArgNames({"threads", "probe"})
     ->ArgsProduct({{1, 2}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+void BM_ScanOfficeProfile(benchmark::State& state) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(1)));
+    static const vpod::scanner::LoadedScene scene =
+        vpod::scanner::load_scene(std::filesystem::path(VPOD_DATA_DIR) / "office30" / "office_01.json");
+    const vpod::scanner::ScanWorld world(scene.world, scene.scene.floor);
+    const vpod::scanner::SensorProfile& profile = vpod::scanner::sensor_profiles()[std::size_t(state.range(0))];
+    vpod::scanner::SensorModel sensor = profile.sensor;
+    sensor.position.head<2>() = scene.scene.sensor.position.head<2>();
+    sensor.yaw_deg = scene.scene.sensor.yaw_deg;
+    sensor.seed = scene.scene.sensor.seed;
+    state.SetLabel(std::string(profile.name));
+    std::size_t rays = 0, points = 0;
+    for (auto _ : state) {
+        const vpod::scanner::Scan result = vpod::scanner::scan(world, sensor);
+        benchmark::DoNotOptimize(result.cloud.points.data());
+        rays += result.rays_cast;
+        points = result.cloud.size();
+    }
+    state.SetItemsProcessed(std::int64_t(rays));
+    state.counters["points"] = double(points);
+}
+BENCHMARK(BM_ScanOfficeProfile)
+    ->ArgNames({"profile", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime();

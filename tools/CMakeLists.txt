@@ -21,14 +21,14 @@ target_compile_definitions(vpod PRIVATE VPOD_REFERENCE_DIR="${VPOD_DATA_DIR}/ref
 install(TARGETS vpod)
 
 # The vpod program's pieces that have tests (and a fuzzer) of their own: batch runs over many
-# files, the detector options the commands share, detections as JSON, the evaluation's results
+# files, the detector and sensor options the commands share, detections as JSON, the evaluation's results
 # lines and the ROC figure. Cairo draws the figure (SVG and PNG from one drawing).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(vpod_cli_support STATIC vpod/batch.cpp vpod/detection_json.cpp vpod/detector_options.cpp vpod/eval_record.cpp
-  vpod/roc_plot.cpp)
+  vpod/roc_plot.cpp vpod/sensor_options.cpp)
 vpod_target_defaults(vpod_cli_support)
 target_include_directories(vpod_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vpod_cli_support PUBLIC vpod::engine nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(vpod_cli_support PUBLIC vpod::engine vpod::scanner nlohmann_json::nlohmann_json CLI11::CLI11
   PRIVATE TBB::tbb PkgConfig::CAIRO)
 target_link_libraries(vpod PRIVATE vpod_cli_support)

@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "detector_options.hpp"
 #include "option_checks.hpp"
+#include "sensor_options.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -30,6 +31,7 @@ struct AcquireOptions {
     std::vector<std::string> params;
     double scale = 0, height_m = 0;
     std::uint64_t seed = 1;
+    SensorChoice sensor;
 };
 
 void print_list() {
@@ -100,8 +102,10 @@ void run_acquire(const AcquireOptions& options) {
     std::filesystem::path file;
     const scanner::SceneObject object = object_from_options(options, file);
     const TriangleMesh mesh = scanner::object_mesh(object, file, "");
+    scanner::SensorModel base;
+    base.seed = options.seed;
     scanner::AcquireConfig config;
-    config.sensor.seed = options.seed;
+    config.sensor = scanner::acquisition_sensor(chosen_sensor(options.sensor, base));
     const std::vector<scanner::AcquiredView> views = scanner::acquire(mesh, config);
 
     const std::string name = default_name(options);
@@ -114,6 +118,7 @@ void run_acquire(const AcquireOptions& options) {
                          {"distance_m", view.distance_m},
                          {"rotation_deg", view.rotation_deg},
                          {"elevation_deg", view.elevation_deg},
+                         {"pitch_deg", view.pitch_deg},
                          {"points", view.cloud.size()}});
         encoded.push_back(encode_cloud(view.cloud, CloudFormat::PcdCompressed));
     }
@@ -121,7 +126,7 @@ void run_acquire(const AcquireOptions& options) {
                                      {"class", scanner::class_name(object.object_class)},
                                      {"source", scanner::object_spec_json(object)},
                                      {"sensor", scanner::sensor_to_json(config.sensor)},
-                                     {"frame", "world: z up, floor z = 0, sensor at sensor.position facing +x; "
+                                     {"frame", "world: z up, floor z = 0, sensor at sensor.position facing +x (a camera pitched by each scan's pitch_deg); "
                                                "object at distance_m along the heading, rotation 0 = its front faces the sensor"},
                                      {"scans", scans}};
     const std::filesystem::path dir = options.out;
@@ -155,6 +160,7 @@ void add_acquire_command(CLI::App& app) {
     command->add_option("--name", options->name, "Name in the file names (default: type, mesh or spec file stem)");
     command->add_option("--seed", options->seed, "Scanner seed")->capture_default_str()->check(whole_number<std::uint64_t>());
     command->add_option("--out", options->out, "Output folder");
+    add_sensor_options(*command, options->sensor);
     threaded_callback(*command, [options] { run_acquire(*options); });
 }
 

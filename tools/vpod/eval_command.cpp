@@ -9,6 +9,7 @@
 #include "detector_options.hpp"
 
 #include "output_paths.hpp"
+#include "sensor_options.hpp"
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
 #include "vpod/roc_plot.hpp"
@@ -54,6 +55,7 @@ struct EvalOptions {
     bool explain = false;
     DetectorOptions detector;
     ReadOptions read;
+    SensorChoice sensor;  ///< replaces the sensor of scene files
 };
 
 /// What a run was made with: written to OUT/config.json, and each results line carries the
@@ -89,9 +91,11 @@ struct TruthScan {
 
 json read_json_file(const fs::path& path) { return vpod::read_json_file<json>(path); }
 
-/// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed).
-TruthScan scan_scene_file(const fs::path& path) {
-    const scanner::LoadedScene loaded = scanner::load_scene(path);
+/// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed),
+/// with the sensor the command line chose.
+TruthScan scan_scene_file(const fs::path& path, const SensorChoice& sensor) {
+    const scanner::LoadedScene loaded =
+        scanner::load_scene(path, [&](const scanner::SensorModel& scene) { return chosen_sensor(sensor, scene); });
     TruthScan scan{scanner::scan(scanner::ScanWorld(loaded.world, loaded.scene.floor), loaded.scene.sensor).cloud, {}};
     for (std::size_t i = 0; i < loaded.scene.objects.size(); ++i) {
         const scanner::SceneObject& object = loaded.scene.objects[i];
@@ -417,6 +421,11 @@ void run_eval(const EvalOptions& options) {
         throw CLI::ValidationError("--shard", error.what());
     }
     items = shard_slice(items, shard);
+    if (options.sensor.chosen())
+        for (const BatchItem& item : items)
+            if (item.path.extension() != ".json" && item.path.extension() != ".JSON")
+                throw CLI::ValidationError("--sensor", "applies to scene files only, and " + item.path.string() +
+                                                           " is a scan");
 
     std::uint64_t database_id = 0;
     ModelDatabase database = load_database(options.db, &database_id);
@@ -424,7 +433,15 @@ void run_eval(const EvalOptions& options) {
     config.report_prefiltered = true;
     const std::size_t threads = config.threads;  // the batch's workers; each detect runs in their arena
     config.threads = 0;
-    const RunConfig run = run_config(config, options.db, database_id);
+    RunConfig run = run_config(config, options.db, database_id);
+    if (options.sensor.chosen()) {
+        // Another sensor makes other scans: its results must not mix with these on --resume or
+        // merge, so the sensor's hash goes into the fingerprint with the database's id.
+        run.document["sensor"] = sensor_choice_json(options.sensor);
+        const std::string sensor = run.document["sensor"].dump();
+        run.fingerprint = evaluation_fingerprint(config, database_id ^ fnv1a_64(std::as_bytes(std::span(sensor))));
+        run.document["fingerprint"] = run.fingerprint;
+    }
     std::unique_ptr<Detector> detector;
     try {
         detector = std::make_unique<Detector>(std::move(database), config);
@@ -462,7 +479,7 @@ void run_eval(const EvalOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
         const std::string extension = item.path.extension().string();
-        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path)
+        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path, options.sensor)
                                                                             : read_scan_file(item.path, options.read);
         const Viewpoint& v = scan.cloud.viewpoint;
         const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
@@ -532,6 +549,7 @@ void add_eval_command(CLI::App& app) {
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
     add_detector_options(*eval, options->detector);
     add_max_points_option(*eval, options->read);
+    add_sensor_options(*eval, options->sensor);
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
 
     auto merge = std::make_shared<MergeOptions>();

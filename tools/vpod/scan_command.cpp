@@ -1,9 +1,11 @@
-// vpod scan SCENE.json --out scan.pcd: one synthetic pan-tilt sweep of a scene file, with the
-// ground truth (sensor, objects, points per object) in scan.gt.json beside it.
+// vpod scan SCENE.json --out scan.pcd [--sensor NAME|FILE] [--sensor-height H]: one synthetic
+// sweep of a scene file, with the ground truth (sensor, objects, points per object) in
+// scan.gt.json beside it.
 
 #include "commands.hpp"
 #include "detector_options.hpp"
 #include "output_paths.hpp"
+#include "sensor_options.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/cloud_io.hpp"
@@ -20,6 +22,7 @@ namespace {
 struct ScanOptions {
     std::string scene;
     std::string out;
+    SensorChoice sensor;
 };
 
 }  // namespace
@@ -47,14 +50,16 @@ scanner::Scan write_scan(const scanner::LoadedScene& loaded, const std::filesyst
 
 void add_scan_command(CLI::App& app) {
     auto options = std::make_shared<ScanOptions>();
-    CLI::App* command = app.add_subcommand("scan", "Scan a scene file with the synthetic laser (PCD with a label field + .gt.json)");
+    CLI::App* command = app.add_subcommand("scan", "Scan a scene file with the synthetic sensor (PCD with a label field + .gt.json)");
     command->add_option("SCENE", options->scene, "Scene JSON (schema in the README)")->required();
     command->add_option("--out", options->out, "Cloud to write (.pcd, .ply, .xyz); the ground truth goes to <name>.gt.json")
         ->required();
+    add_sensor_options(*command, options->sensor);
     threaded_callback(*command, [options] {
         check_output_paths({{"SCENE", options->scene}},
                            {{"--out", options->out}, {"ground truth", ground_truth_path(options->out)}});
-        const scanner::LoadedScene loaded = scanner::load_scene(options->scene);
+        const scanner::LoadedScene loaded = scanner::load_scene(
+            options->scene, [&](const scanner::SensorModel& scene) { return chosen_sensor(options->sensor, scene); });
         const scanner::Scan result = write_scan(loaded, options->out);
         std::cout << result.cloud.size() << " points from " << result.rays_cast << " rays; wrote " << options->out
                   << " and " << ground_truth_path(options->out).string() << "\n";

@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "detector_options.hpp"
 #include "option_checks.hpp"
+#include "sensor_options.hpp"
 
 #include "vpod/io/atomic_file.hpp"
 #include "vpod/io/error.hpp"
@@ -23,6 +24,7 @@ struct SynthOptions {
     std::uint64_t seed = 1;
     std::string out;
     bool json_only = false;
+    SensorChoice sensor;
 };
 
 std::string scene_name(int index) {
@@ -36,9 +38,11 @@ void run_synth_office(const SynthOptions& options) {
     std::error_code error;
     std::filesystem::create_directories(dir, error);
     if (error) throw IoError(dir, "cannot create the folder: " + error.message());
+    scanner::OfficeConfig config;
+    config.sensor = chosen_sensor(options.sensor, config.sensor);
     for (int i = 0; i < options.count; ++i) {
         const std::uint64_t seed = scanner::office_scene_seed(options.seed, static_cast<std::uint64_t>(i));
-        scanner::Scene scene = scanner::random_office(seed);
+        scanner::Scene scene = scanner::random_office(seed, config);
         scene.comment = "vpod synth office --seed " + std::to_string(options.seed) + ": scene " + std::to_string(i + 1) +
                         " (" + scene.comment + ")";
         const std::filesystem::path json = dir / (scene_name(i) + ".json");
@@ -65,6 +69,7 @@ void add_synth_command(CLI::App& app) {
         ->capture_default_str()->check(whole_number<std::uint64_t>());
     office->add_option("--out", options->out, "Folder for office_NN.json, .pcd and .gt.json")->required();
     office->add_flag("--json-only", options->json_only, "Write the scene files only, no scans");
+    add_sensor_options(*office, options->sensor);
     threaded_callback(*office, [options] { run_synth_office(*options); });
 }
 

@@ -2,6 +2,7 @@
 
 #include "vpod/scanner/mesh_ops.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -34,7 +35,20 @@ PointCloud without_floor(const PointCloud& cloud) {
     return object;
 }
 
+/// The pitch that points the optical axis, along the sensor's heading, at the centre of the
+/// placed object's bounding box.
+float aimed_pitch_deg(const SensorModel& sensor, const TriangleMesh& placed) {
+    const Eigen::Vector3f to_centre = mesh_bounds(placed).center() - sensor.position;
+    const double ahead = to_centre.head<2>().norm();
+    return static_cast<float>(std::atan2(static_cast<double>(to_centre.z()), ahead) * 180.0 / std::numbers::pi);
+}
+
 }  // namespace
+
+SensorModel acquisition_sensor(SensorModel sensor) {
+    if (sensor.projection != Projection::pinhole) sensor.tilt_min_deg = std::min(sensor.tilt_min_deg, -85.0f);
+    return sensor;
+}
 
 double viewing_elevation_deg(const SensorModel& sensor, double distance_m) {
     return std::atan2(static_cast<double>(sensor.position.z()), distance_m) * 180.0 / std::numbers::pi;
@@ -69,6 +83,8 @@ std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfi
                 {transformed(object, acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)), 1}};
             SensorModel sensor = config.sensor;
             sensor.seed = mix(config.sensor.seed, views.size());
+            if (sensor.projection == Projection::pinhole) sensor.pitch_deg = aimed_pitch_deg(sensor, placed[0].mesh);
+            view.pitch_deg = sensor.pitch_deg;
             view.cloud = without_floor(scan(ScanWorld(placed, true), sensor).cloud);
             views.push_back(std::move(view));
         }

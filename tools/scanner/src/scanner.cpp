@@ -58,8 +58,11 @@ std::size_t steps(double span, double step) {
 }
 
 Grid grid_of(const SensorModel& s) {
-    return {steps(s.fov_deg, s.step_deg), steps(double(s.tilt_max_deg) - s.tilt_min_deg,
-                                                s.tilt_step_deg)};
+    if (s.projection == Projection::pinhole) return {s.columns, s.rows};
+    // A full turn would end on its first azimuth again.
+    std::size_t azimuths = steps(s.fov_deg, s.step_deg);
+    if (s.fov_deg == 360 && azimuths > 1 && double(azimuths - 1) * s.step_deg >= 360 - 1e-4) --azimuths;
+    return {azimuths, steps(double(s.tilt_max_deg) - s.tilt_min_deg, s.tilt_step_deg)};
 }
 
 void check_embree(RTCDevice device, const char* what) {
@@ -116,8 +119,16 @@ void mask_lane(RTCRayHit16& packet, int lane, const Eigen::Vector3f& origin) {
 void validate(const SensorModel& s) {
     require(s.position.allFinite(), "position", "must be finite");
     require(within_bounds(s.position), "position", "must lie within +-1e6 m on each axis");
-    const std::array<std::pair<float, const char*>, 15> values{{
+    require(s.projection == Projection::nodding || s.projection == Projection::spherical ||
+                s.projection == Projection::pinhole,
+            "projection", "must be nodding, spherical or pinhole");
+    const std::array<std::pair<float, const char*>, 20> values{{
         {s.yaw_deg, "yaw_deg"},
+        {s.hfov_deg, "hfov_deg"},
+        {s.vfov_deg, "vfov_deg"},
+        {s.pitch_deg, "pitch_deg"},
+        {s.range_noise_quadratic, "range_noise_quadratic"},
+        {s.inverse_range_step, "inverse_range_step"},
         {s.fov_deg, "fov_deg"},
         {s.step_deg, "step_deg"},
         {s.tilt_min_deg, "tilt_min_deg"},
@@ -140,9 +151,17 @@ void validate(const SensorModel& s) {
     require(s.tilt_min_deg >= -90 && s.tilt_max_deg <= 90, "tilt_min_deg/tilt_max_deg",
             "must lie in [-90, 90]");
     require(s.tilt_min_deg <= s.tilt_max_deg, "tilt_min_deg", "must be <= tilt_max_deg");
+    // Beyond 170 deg a pinhole image plane stretches without bound.
+    require(s.hfov_deg > 0 && s.hfov_deg <= 170, "hfov_deg", "must be in (0, 170]");
+    require(s.vfov_deg > 0 && s.vfov_deg <= 170, "vfov_deg", "must be in (0, 170]");
+    require(s.columns >= 1, "columns", "must be >= 1");
+    require(s.rows >= 1, "rows", "must be >= 1");
+    require(s.pitch_deg >= -90 && s.pitch_deg <= 90, "pitch_deg", "must lie in [-90, 90]");
     require(s.min_range >= 0, "min_range", "must be >= 0");
     require(s.max_range > s.min_range, "max_range", "must be > min_range");
     require(s.range_noise_sigma >= 0, "range_noise_sigma", "must be >= 0");
+    require(s.range_noise_quadratic >= 0, "range_noise_quadratic", "must be >= 0");
+    require(s.inverse_range_step >= 0, "inverse_range_step", "must be >= 0");
     require(s.angular_jitter_deg >= 0, "angular_jitter_deg", "must be >= 0");
     require(s.beam_divergence_deg >= 0 && s.beam_divergence_deg <= 10, "beam_divergence_deg",
             "must be in [0, 10]");
@@ -153,9 +172,35 @@ void validate(const SensorModel& s) {
             "must be in [0, 1]");
     require(s.max_incidence_deg > 0 && s.max_incidence_deg <= 90, "max_incidence_deg",
             "must be in (0, 90]");
-    const Grid grid = grid_of(s);
-    require(double(grid.azimuths) * double(grid.lines) <= kMaxRays, "step_deg/tilt_step_deg",
+    // Both grids are checked: a camera's laser fields may be anything valid, and the reverse.
+    const Grid laser = grid_of([&] {
+        SensorModel as_laser = s;
+        as_laser.projection = Projection::nodding;
+        return as_laser;
+    }());
+    require(double(laser.azimuths) * double(laser.lines) <= kMaxRays, "step_deg/tilt_step_deg",
             "give more than 20 million rays");
+    require(double(s.columns) * double(s.rows) <= kMaxRays, "columns/rows", "give more than 20 million rays");
+}
+
+std::size_t ray_count(const SensorModel& sensor) {
+    const Grid grid = grid_of(sensor);
+    return grid.azimuths * grid.lines;
+}
+
+std::string_view projection_name(Projection projection) {
+    switch (projection) {
+        case Projection::nodding: return "nodding";
+        case Projection::spherical: return "spherical";
+        case Projection::pinhole: return "pinhole";
+    }
+    return "nodding";
+}
+
+std::optional<Projection> parse_projection(std::string_view name) {
+    for (const Projection p : {Projection::nodding, Projection::spherical, Projection::pinhole})
+        if (projection_name(p) == name) return p;
+    return std::nullopt;
 }
 
 struct ScanWorld::Impl {
@@ -268,9 +313,12 @@ std::optional<RayHit> ScanWorld::first_hit(const Eigen::Vector3f& origin,
 Viewpoint sensor_viewpoint(const SensorModel& sensor) {
     Viewpoint viewpoint;
     viewpoint.origin = sensor.position.cast<double>();
-    viewpoint.orientation = Eigen::Quaterniond(
-        Eigen::AngleAxisd(double(sensor.yaw_deg) * std::numbers::pi / 180.0,
-                          Eigen::Vector3d::UnitZ()));
+    const double pitch = sensor.projection == Projection::pinhole ? double(sensor.pitch_deg) : 0.0;
+    // Looking down (negative pitch) turns +x towards -z: a positive turn about y.
+    viewpoint.orientation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(double(sensor.yaw_deg) * std::numbers::pi / 180.0,
+                                             Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(-pitch * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()));
     return viewpoint;
 }
 
@@ -299,12 +347,8 @@ struct Angle {
     }
 };
 
-// Direction of a ray of the nodding laser, in the world frame: the horizontal scan-line
-// direction (cos a, sin a, 0) pitched about the sensor's y axis by the tilt (up positive),
-// then turned about z by the heading.
-Eigen::Vector3f ray_direction(Angle azimuth, Angle tilt, Angle yaw) {
-    const float x = azimuth.cos * tilt.cos, y = azimuth.sin, z = azimuth.cos * tilt.sin;
-    return {x * yaw.cos - y * yaw.sin, x * yaw.sin + y * yaw.cos, z};
+Eigen::Vector3f turned_by(const Eigen::Vector3f& v, Angle yaw) {
+    return {v.x() * yaw.cos - v.y() * yaw.sin, v.x() * yaw.sin + v.y() * yaw.cos, v.z()};
 }
 
 Angle angle(double degrees) {
@@ -317,11 +361,55 @@ struct Sweep {
     RTCScene scene;
     const std::vector<std::uint32_t>& labels;
     const SensorModel& sensor;
-    std::vector<Angle> azimuths;  // nominal, per column
-    Angle yaw;
+    std::vector<Angle> azimuths;  // lasers: nominal azimuth per column
+    std::vector<float> image_y;   // pinhole: image-plane y (left) per column, at unit focal length
+    Angle yaw, pitch;
     float jitter, cone, min_cos_incidence;
     bool probe;
 };
+
+// The nominal elevation of one scan line: the lasers' tilt, or a camera row's image-plane z.
+struct Line {
+    Angle tilt;
+    float image_z;
+};
+
+Line line_of(const SensorModel& s, std::size_t line) {
+    if (s.projection != Projection::pinhole)
+        return {angle(double(s.tilt_min_deg) + double(line) * s.tilt_step_deg), 0};
+    const double half = std::tan(0.5 * double(s.vfov_deg) * std::numbers::pi / 180.0);
+    return {{1, 0}, float(half * (1 - 2 * (double(line) + 0.5) / s.rows))};
+}
+
+// A ray's unit direction in the world frame, offset by small angles from its nominal one
+// (radians: along the azimuth, along the tilt), and the measured value per metre of range:
+// 1 for the lasers, the cosine to the optical axis for a camera (its depth per range).
+struct Ray {
+    Eigen::Vector3f direction;
+    float measure_per_range;
+};
+
+Ray ray(const Sweep& sweep, const Line& line, std::size_t column, float along_azimuth, float along_tilt) {
+    switch (sweep.sensor.projection) {
+        case Projection::nodding: {
+            // The horizontal line direction (cos a, sin a, 0) pitched about the sensor's y axis.
+            const Angle a = sweep.azimuths[column].turned(along_azimuth), t = line.tilt.turned(along_tilt);
+            return {turned_by({a.cos * t.cos, a.sin, a.cos * t.sin}, sweep.yaw), 1};
+        }
+        case Projection::spherical: {
+            const Angle a = sweep.azimuths[column].turned(along_azimuth), t = line.tilt.turned(along_tilt);
+            return {turned_by({t.cos * a.cos, t.cos * a.sin, t.sin}, sweep.yaw), 1};
+        }
+        case Projection::pinhole: break;
+    }
+    // Camera frame x forward, y left, z up; pitched about y, then turned by the heading.
+    const Eigen::Vector3f camera(1, sweep.image_y[column] + along_azimuth, line.image_z + along_tilt);
+    const float length = camera.norm();
+    const Angle p = sweep.pitch;
+    const Eigen::Vector3f pitched(camera.x() * p.cos - camera.z() * p.sin, camera.y(),
+                                  camera.x() * p.sin + camera.z() * p.cos);
+    return {turned_by(pitched / length, sweep.yaw), 1 / length};
+}
 
 // A coherent 16-ray packet, then each ray that missed once more on its own. Embree 3.13.5's
 // coherent packet traversal loses a few rays that rtcIntersect1 hits (a closed room leaked 5
@@ -353,8 +441,8 @@ void intersect(RTCScene scene, RTCIntersectContext& coherent,
 std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                       std::uint32_t* labels) {
     const SensorModel& s = sweep.sensor;
-    const std::size_t columns = sweep.azimuths.size();
-    const Angle tilt = angle(double(s.tilt_min_deg) + double(line) * s.tilt_step_deg);
+    const std::size_t columns = grid_of(s).azimuths;
+    const Line nominal = line_of(s, line);
     const Eigen::Vector3f origin = s.position;
 
     RTCIntersectContext context;
@@ -367,6 +455,7 @@ std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
         RTCRayHit16 main_rays, probe_rays;
         alignas(64) std::array<int, kPacket> valid{};
         std::array<Eigen::Vector3f, kPacket> directions;
+        std::array<float, kPacket> measure_per_range;
         for (int lane = 0; lane < lanes; ++lane) {
             const std::size_t column = first + std::size_t(lane);
             const detail::CounterRng rng(s.seed, line * columns + column);
@@ -376,18 +465,21 @@ std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                 jitter_azimuth *= sweep.jitter;
                 jitter_tilt *= sweep.jitter;
             }
-            const Angle& azimuth = sweep.azimuths[column];
-            directions[std::size_t(lane)] =
-                ray_direction(azimuth.turned(jitter_azimuth), tilt.turned(jitter_tilt), sweep.yaw);
-            fill_lane(main_rays, lane, origin, directions[std::size_t(lane)], s.max_range);
+            const Ray main = ray(sweep, nominal, column, jitter_azimuth, jitter_tilt);
+            directions[std::size_t(lane)] = main.direction;
+            measure_per_range[std::size_t(lane)] = main.measure_per_range;
+            // A camera's far gate is on depth: its rays off the axis reach farther.
+            const float far = s.max_range / main.measure_per_range;
+            fill_lane(main_rays, lane, origin, main.direction, far);
             valid[std::size_t(lane)] = -1;
             if (sweep.probe) {
                 float u, v;
                 rng.disc_point(kProbe, u, v);
                 fill_lane(probe_rays, lane, origin,
-                          ray_direction(azimuth.turned(jitter_azimuth + sweep.cone * u),
-                                        tilt.turned(jitter_tilt + sweep.cone * v), sweep.yaw),
-                          s.max_range);
+                          ray(sweep, nominal, column, jitter_azimuth + sweep.cone * u,
+                              jitter_tilt + sweep.cone * v)
+                              .direction,
+                          far);
             }
         }
         for (int lane = lanes; lane < kPacket; ++lane) {
@@ -420,13 +512,21 @@ std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                     range = mixed;
                 }
             }
-            if (s.range_noise_sigma > 0) {
+            const float per_range = measure_per_range[std::size_t(lane)];
+            float measured = range * per_range;
+            const float sigma = s.range_noise_sigma + s.range_noise_quadratic * measured * measured;
+            if (sigma > 0) {
                 float noise, unused;
                 rng.normal_pair(kRangeNoise, noise, unused);
-                range += s.range_noise_sigma * noise;
+                measured += sigma * noise;
             }
-            if (range < s.min_range || range > s.max_range) continue;
-            const Eigen::Vector3f point = origin + range * d;
+            if (s.inverse_range_step > 0 && measured > 0) {
+                const float steps = std::round(1 / (measured * s.inverse_range_step));
+                if (steps < 1) continue;  // beyond the farthest depth the steps can tell
+                measured = 1 / (steps * s.inverse_range_step);
+            }
+            if (measured < s.min_range || measured > s.max_range) continue;
+            const Eigen::Vector3f point = origin + (measured / per_range) * d;
             std::copy_n(point.data(), 3, points + 3 * written);
             labels[written++] = label;
         }
@@ -445,14 +545,24 @@ Scan scan(const ScanWorld& world, const SensorModel& sensor) {
                 impl.labels,
                 sensor,
                 {},
+                {},
                 angle(sensor.yaw_deg),
+                angle(sensor.pitch_deg),
                 sensor.angular_jitter_deg * kDegToRad,
                 0.5f * sensor.beam_divergence_deg * kDegToRad,
                 std::cos(sensor.max_incidence_deg * kDegToRad),
                 sensor.mixed_pixel_probability > 0 && sensor.beam_divergence_deg > 0};
-    sweep.azimuths.reserve(grid.azimuths);
-    for (std::size_t column = 0; column < grid.azimuths; ++column)
-        sweep.azimuths.push_back(angle(-0.5 * sensor.fov_deg + double(column) * sensor.step_deg));
+    if (sensor.projection == Projection::pinhole) {
+        // Pixel centres, the image's left edge (+y) first; the edges lie at +-hfov/2.
+        const double half = std::tan(0.5 * double(sensor.hfov_deg) * std::numbers::pi / 180.0);
+        sweep.image_y.reserve(grid.azimuths);
+        for (std::size_t column = 0; column < grid.azimuths; ++column)
+            sweep.image_y.push_back(float(half * (1 - 2 * (double(column) + 0.5) / sensor.columns)));
+    } else {
+        sweep.azimuths.reserve(grid.azimuths);
+        for (std::size_t column = 0; column < grid.azimuths; ++column)
+            sweep.azimuths.push_back(angle(-0.5 * sensor.fov_deg + double(column) * sensor.step_deg));
+    }
 
     // Each line writes into its own slice of the cloud (room for a return per ray); the
     // slices are then closed up in line order, so the cloud is the same on any number of

@@ -1,5 +1,7 @@
 #include "vpod/scanner/scene.hpp"
 
+#include "vpod/scanner/sensor_profiles.hpp"
+
 #include "vpod/io/error.hpp"
 #include "vpod/io/json_text.hpp"
 
@@ -14,6 +16,7 @@
 #include <stdexcept>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 namespace vpod::scanner {
 namespace {
@@ -91,37 +94,99 @@ private:
     std::string file_;
 };
 
-/// The SensorModel fields a scene may set, besides position (a vector) and seed (an integer).
-constexpr std::pair<const char*, float SensorModel::*> kSensorFloats[] = {
-    {"yaw_deg", &SensorModel::yaw_deg},
-    {"fov_deg", &SensorModel::fov_deg},
-    {"step_deg", &SensorModel::step_deg},
-    {"tilt_min_deg", &SensorModel::tilt_min_deg},
-    {"tilt_max_deg", &SensorModel::tilt_max_deg},
-    {"tilt_step_deg", &SensorModel::tilt_step_deg},
-    {"min_range", &SensorModel::min_range},
-    {"max_range", &SensorModel::max_range},
-    {"range_noise_sigma", &SensorModel::range_noise_sigma},
-    {"angular_jitter_deg", &SensorModel::angular_jitter_deg},
-    {"beam_divergence_deg", &SensorModel::beam_divergence_deg},
-    {"mixed_pixel_probability", &SensorModel::mixed_pixel_probability},
-    {"mixed_pixel_min_gap", &SensorModel::mixed_pixel_min_gap},
-    {"dropout_probability", &SensorModel::dropout_probability},
-    {"max_incidence_deg", &SensorModel::max_incidence_deg},
+/// The float fields of a SensorModel in a scene's `sensor` object, each with the projections
+/// that use it: a key the sensor's projection does not use is refused, so that a camera's
+/// `fov_deg` cannot pass for its field of view.
+enum Uses : unsigned { kLasers = 1, kPinhole = 2, kAll = kLasers | kPinhole };
+struct SensorFloat {
+    const char* key;
+    float SensorModel::* field;
+    Uses uses;
+};
+constexpr SensorFloat kSensorFloats[] = {
+    {"yaw_deg", &SensorModel::yaw_deg, kAll},
+    {"fov_deg", &SensorModel::fov_deg, kLasers},
+    {"step_deg", &SensorModel::step_deg, kLasers},
+    {"tilt_min_deg", &SensorModel::tilt_min_deg, kLasers},
+    {"tilt_max_deg", &SensorModel::tilt_max_deg, kLasers},
+    {"tilt_step_deg", &SensorModel::tilt_step_deg, kLasers},
+    {"hfov_deg", &SensorModel::hfov_deg, kPinhole},
+    {"vfov_deg", &SensorModel::vfov_deg, kPinhole},
+    {"pitch_deg", &SensorModel::pitch_deg, kPinhole},
+    {"min_range", &SensorModel::min_range, kAll},
+    {"max_range", &SensorModel::max_range, kAll},
+    {"range_noise_sigma", &SensorModel::range_noise_sigma, kAll},
+    {"range_noise_quadratic", &SensorModel::range_noise_quadratic, kAll},
+    {"inverse_range_step", &SensorModel::inverse_range_step, kAll},
+    {"angular_jitter_deg", &SensorModel::angular_jitter_deg, kAll},
+    {"beam_divergence_deg", &SensorModel::beam_divergence_deg, kAll},
+    {"mixed_pixel_probability", &SensorModel::mixed_pixel_probability, kAll},
+    {"mixed_pixel_min_gap", &SensorModel::mixed_pixel_min_gap, kAll},
+    {"dropout_probability", &SensorModel::dropout_probability, kAll},
+    {"max_incidence_deg", &SensorModel::max_incidence_deg, kAll},
+};
+constexpr std::pair<const char*, std::uint32_t SensorModel::*> kSensorCounts[] = {
+    {"columns", &SensorModel::columns},
+    {"rows", &SensorModel::rows},
 };
 
-SensorModel parse_sensor(const Checker& check, const json& value) {
-    const std::string pointer = "/sensor";
+Uses uses_of(Projection projection) { return projection == Projection::pinhole ? kPinhole : kLasers; }
+
+/// Which of the pose keys a `sensor` object may hold: all of them in a scene, none in a
+/// sensor file (`vpod scan --sensor FILE`), whose pose comes from the scene.
+enum class SensorKeys { scene, sensor_file };
+
+SensorModel parse_sensor(const Checker& check, const json& value, const std::string& pointer, SensorKeys keys) {
     check.object(value, pointer);
-    check.allow_keys(value, pointer,
-                     {"position", "seed", "yaw_deg", "fov_deg", "step_deg", "tilt_min_deg", "tilt_max_deg",
-                      "tilt_step_deg", "min_range", "max_range", "range_noise_sigma", "angular_jitter_deg",
-                      "beam_divergence_deg", "mixed_pixel_probability", "mixed_pixel_min_gap",
-                      "dropout_probability", "max_incidence_deg"});
+    std::vector<std::string_view> allowed{"profile", "projection", "columns", "rows"};
+    if (keys == SensorKeys::scene) allowed.insert(allowed.end(), {"position", "seed"});
+    for (const SensorFloat& f : kSensorFloats)
+        if (keys == SensorKeys::scene || std::string_view(f.key) != "yaw_deg") allowed.push_back(f.key);
+    for (const auto& [key, item] : value.items())
+        if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+            const bool pose = key == "position" || key == "seed" || key == "yaw_deg";
+            if (pose && keys == SensorKeys::sensor_file)
+                check.fail(pointer + "/" + pointer_token(key),
+                           "comes from the scene, not a sensor file (--sensor-height sets the height)");
+            std::string expected;
+            for (std::string_view k : allowed) expected += (expected.empty() ? "" : ", ") + std::string(k);
+            check.fail(pointer + "/" + pointer_token(key), "unknown key (expected one of: " + expected + ")");
+        }
+
     SensorModel sensor;
-    sensor.position = check.vector3(check.required(value, pointer, "position"), pointer + "/position");
-    for (const auto& [key, field] : kSensorFloats)
-        if (value.contains(key)) sensor.*field = check.number(value[key], pointer + "/" + key);
+    if (value.contains("profile")) {
+        const std::string name = check.string(value["profile"], pointer + "/profile");
+        const SensorProfile* profile = find_sensor_profile(name);
+        if (profile == nullptr)
+            check.fail(pointer + "/profile", "unknown sensor profile '" + name + "' (one of: " + sensor_profile_names() + ")");
+        sensor = profile->sensor;
+    }
+    if (value.contains("projection")) {
+        const std::optional<Projection> projection = parse_projection(check.string(value["projection"], pointer + "/projection"));
+        if (!projection) check.fail(pointer + "/projection", "expected one of nodding, spherical, pinhole");
+        sensor.projection = *projection;
+    }
+    const Uses uses = uses_of(sensor.projection);
+    const auto check_use = [&](const char* key, Uses field_uses) {
+        if ((field_uses & uses) == 0)
+            check.fail(pointer + "/" + key, std::string("not a field of the ") +
+                                                std::string(projection_name(sensor.projection)) + " projection");
+    };
+    if (keys == SensorKeys::scene)
+        sensor.position = check.vector3(check.required(value, pointer, "position"), pointer + "/position");
+    for (const SensorFloat& f : kSensorFloats)
+        if (value.contains(f.key)) {
+            check_use(f.key, f.uses);
+            sensor.*f.field = check.number(value[f.key], pointer + "/" + f.key);
+        }
+    for (const auto& [key, field] : kSensorCounts)
+        if (value.contains(key)) {
+            check_use(key, kPinhole);
+            const json& count = value[key];
+            if (!count.is_number_unsigned() || count.get<std::uint64_t>() > std::numeric_limits<std::uint32_t>::max())
+                check.fail(pointer + "/" + key, "expected a whole number from 1 to 4294967295");
+            sensor.*field = count.get<std::uint32_t>();
+        }
     if (value.contains("seed")) {
         if (!value["seed"].is_number_unsigned()) check.fail(pointer + "/seed", "expected an unsigned integer");
         sensor.seed = value["seed"].get<std::uint64_t>();
@@ -314,7 +379,7 @@ Scene parse_scene(const json& value, const std::filesystem::path& file) {
     check.object(value, "");
     check.allow_keys(value, "", {"comment", "sensor", "floor", "objects"});
     Scene scene;
-    scene.sensor = parse_sensor(check, check.required(value, "", "sensor"));
+    scene.sensor = parse_sensor(check, check.required(value, "", "sensor"), "/sensor", SensorKeys::scene);
     if (value.contains("comment")) scene.comment = check.string(value["comment"], "/comment");
     if (value.contains("floor")) {
         if (!value["floor"].is_boolean()) check.fail("/floor", "expected true or false");
@@ -330,10 +395,11 @@ Scene parse_scene(const json& value, const std::filesystem::path& file) {
     return scene;
 }
 
-LoadedScene load_scene(const std::filesystem::path& file) {
+LoadedScene load_scene(const std::filesystem::path& file, const std::function<SensorModel(const SensorModel&)>& sensor) {
     const json value = read_json_file<json>(file);
     try {
         LoadedScene loaded{parse_scene(value, file), {}};
+        if (sensor) loaded.scene.sensor = sensor(loaded.scene.sensor);
         loaded.world = build_world(loaded.scene, file);
         return loaded;
     } catch (const std::bad_alloc&) {
@@ -354,9 +420,23 @@ std::vector<LabeledMesh> build_world(const Scene& scene, const std::filesystem::
 }
 
 json sensor_to_json(const SensorModel& sensor) {
-    json value = {{"position", vector_json(sensor.position)}, {"seed", sensor.seed}};
-    for (const auto& [key, field] : kSensorFloats) value[key] = tidy(sensor.*field);
+    json value = {{"position", vector_json(sensor.position)},
+                  {"seed", sensor.seed},
+                  {"projection", projection_name(sensor.projection)}};
+    const Uses uses = uses_of(sensor.projection);
+    for (const SensorFloat& f : kSensorFloats)
+        if (f.uses & uses) value[f.key] = tidy(sensor.*f.field);
+    if (uses & kPinhole)
+        for (const auto& [key, field] : kSensorCounts) value[key] = sensor.*field;
     return value;
+}
+
+SensorModel parse_sensor_file(const json& value, const std::filesystem::path& file) {
+    return parse_sensor(Checker(file), value, "", SensorKeys::sensor_file);
+}
+
+SensorModel load_sensor_file(const std::filesystem::path& file) {
+    return parse_sensor_file(read_json_file<json>(file), file);
 }
 
 SceneObject parse_object_spec(const json& value, const std::filesystem::path& file) {

@@ -24,26 +24,29 @@ namespace vpod::scanner {
 /// The paper's acquisition distances, metres from the sensor's foot to the object's origin.
 inline constexpr std::array<double, 7> kPaperDistances{0.86, 1.09, 1.35, 1.66, 2.06, 2.59, 3.37};
 
+/// A sensor adapted to acquisition: a laser looks down to at least -85 deg (at 0.86 m the near
+/// edge of a table is only a few centimetres from the sensor's foot, far below the default
+/// -60 deg); a pinhole camera is kept as it is, since acquire() aims it at the object in each
+/// view. Everything else (height, grid, noise) stays the sensor's.
+SensorModel acquisition_sensor(SensorModel sensor);
+
 struct AcquireConfig {
-    /// The default laser, but looking down to -85 deg: at 0.86 m the near edge of a table is
-    /// only a few centimetres from the sensor's foot, far below the default -60 deg.
-    SensorModel sensor = [] {
-        SensorModel model;
-        model.tilt_min_deg = -85;
-        return model;
-    }();
+    /// acquisition_sensor of the default laser.
+    SensorModel sensor = acquisition_sensor(SensorModel{});
     std::vector<double> distances_m{kPaperDistances.begin(), kPaperDistances.end()};
     int rotations = 16;  ///< evenly spaced over 360 deg: 22.5 deg steps
 };
 
 /// One view. The cloud is in the world frame (floor z = 0, sensor at config.sensor.position,
-/// VIEWPOINT set), label 1 on every point: the object's points only.
+/// VIEWPOINT set, with the view's pitch), label 1 on every point: the object's points only.
 struct AcquiredView {
     PointCloud cloud;
     std::size_t distance_index = 0, rotation_index = 0;
     double distance_m = 0;
     double rotation_deg = 0;   ///< 0: the object's front (+x of its frame) faces the sensor
     double elevation_deg = 0;  ///< viewing_elevation_deg of this distance
+    /// The pitch the sensor had (pinhole: aimed at the object, else config.sensor's pitch_deg).
+    double pitch_deg = 0;
 };
 
 /// Degrees below the horizontal of the line from the sensor to the floor point `distance_m`
@@ -56,7 +59,9 @@ Eigen::Isometry3f acquisition_pose(const SensorModel& sensor, double distance_m,
 
 /// distances x rotations views, distance-major, each a scan of the object alone on the floor
 /// with the floor's points dropped. The sensor's seed is varied per view (hash of seed and
-/// view index). Throws std::invalid_argument for a mesh without triangles, a non-positive or
+/// view index). A pinhole camera is pitched in each view so that its optical axis passes
+/// through the centre of the placed object's bounding box (a camera 1.5 m up, level, would not
+/// see an object 0.86 m ahead); its heading stays the sensor's. Throws std::invalid_argument for a mesh without triangles, a non-positive or
 /// non-finite distance, rotations < 1, or a bad sensor.
 std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfig& config = {});
 

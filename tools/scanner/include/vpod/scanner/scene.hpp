@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <variant>
@@ -67,8 +68,11 @@ Scene parse_scene(const nlohmann::json& json, const std::filesystem::path& file)
 /// Reads a scene file, parses it, builds its world and checks its geometry (build_world).
 /// Throws IoError for a file that cannot be read (only a regular file is opened) or is not JSON
 /// (nesting deeper than kMaxJsonDepth, a number too large for a double), std::invalid_argument for the
-/// rest, every message "<file>: <json pointer>: <problem>".
-LoadedScene load_scene(const std::filesystem::path& file);
+/// rest, every message "<file>: <json pointer>: <problem>". When `sensor` is given, the scene's
+/// sensor is replaced by sensor(the scene's) before the world is built and checked (a sensor
+/// moved into an object is refused).
+LoadedScene load_scene(const std::filesystem::path& file,
+                       const std::function<SensorModel(const SensorModel&)>& sensor = {});
 
 /// The object meshes in the world frame, after checking that no object sits inside another
 /// (the centre of its bounding box inside the other's solid, or nearly the same bounding box)
@@ -91,8 +95,17 @@ nlohmann::json object_spec_json(const SceneObject& object);
 /// The scene as JSON; parse_scene reads it back to the same scene (params as stored).
 nlohmann::json scene_to_json(const Scene& scene);
 
-/// The sensor as its JSON object in a scene file: every SensorModel field.
+/// The sensor as its JSON object in a scene file: position, seed, projection and every field
+/// its projection uses (parse_scene refuses the others).
 nlohmann::json sensor_to_json(const SensorModel& sensor);
+
+/// A sensor file (`vpod scan --sensor FILE`): the keys of a scene's `sensor` object except
+/// position, yaw_deg and seed, which come from the scene. The keys apply over the profile that
+/// the optional "profile" key names (default: SensorModel's defaults, the ptu-hokuyo profile),
+/// so the position is (0, 0, that profile's height). Throws as parse_scene, pointers from the
+/// file's root; load_sensor_file also throws IoError for a file that cannot be read or is not JSON.
+SensorModel parse_sensor_file(const nlohmann::json& json, const std::filesystem::path& file);
+SensorModel load_sensor_file(const std::filesystem::path& file);
 
 /// Points of each object in a scan (index i for label i + 1), and in a scan of the object alone
 /// with the same sensor and seed (floor kept): their ratio is how much of it the scene leaves

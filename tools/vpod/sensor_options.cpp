@@ -1,0 +1,83 @@
+#include "sensor_options.hpp"
+
+#include "option_checks.hpp"
+
+#include "vpod/scanner/scene.hpp"
+#include "vpod/scanner/sensor_profiles.hpp"
+
+#include <filesystem>
+#include <iostream>
+#include <system_error>
+
+namespace vpod::cli {
+namespace {
+
+constexpr const char* kHelp = "help";
+
+void print_profiles() {
+    for (const scanner::SensorProfile& profile : scanner::sensor_profiles())
+        std::cout << profile.name << ": " << profile.description << "\n";
+    std::cout << "Or a JSON file of a scene's sensor keys (README, Scenes) without position, yaw_deg and seed, "
+                 "e.g. {\"profile\": \"kinect\", \"max_range\": 3.5}\n";
+}
+
+/// The sensor the name or file describes, at its own default height.
+scanner::SensorModel named_sensor(const std::string& sensor) {
+    if (const scanner::SensorProfile* profile = scanner::find_sensor_profile(sensor)) return profile->sensor;
+    return scanner::load_sensor_file(sensor);
+}
+
+}  // namespace
+
+void add_sensor_options(CLI::App& command, SensorChoice& choice) {
+    const CLI::Validator profile_or_file(
+        [](std::string& text) -> std::string {
+            if (text == kHelp || scanner::find_sensor_profile(text) != nullptr) return {};
+            std::error_code error;
+            if (std::filesystem::is_regular_file(text, error)) return {};
+            return "'" + text + "' is neither a sensor profile (" + scanner::sensor_profile_names() +
+                   ", or help) nor a file";
+        },
+        "PROFILE|FILE", "profile or file");
+    command
+        .add_option("--sensor", choice.sensor,
+                    "Scan with this sensor: a profile (" + scanner::sensor_profile_names() +
+                        "; `--sensor help` describes them) or a JSON file of sensor keys. It replaces the scene's "
+                        "sensor, keeping its x, y, yaw_deg and seed; the height is --sensor-height or the profile's")
+        ->check(profile_or_file)
+        ->each([](const std::string& value) {
+            if (value != kHelp) return;
+            print_profiles();
+            throw CLI::Success();
+        });
+    command
+        .add_option("--sensor-height", choice.height,
+                    "Sensor height above the floor in metres (default: the profile's; without --sensor, the scene's "
+                    "sensor at this height)")
+        ->check(kFinite)
+        ->check(CLI::Range(kMinSensorHeight, kMaxSensorHeight));
+}
+
+scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::SensorModel& base) {
+    scanner::SensorModel sensor = base;
+    if (!choice.sensor.empty()) {
+        sensor = named_sensor(choice.sensor);
+        sensor.position.head<2>() = base.position.head<2>();
+        sensor.yaw_deg = base.yaw_deg;
+        sensor.seed = base.seed;
+    }
+    if (choice.height) sensor.position.z() = *choice.height;
+    scanner::validate(sensor);
+    return sensor;
+}
+
+nlohmann::json sensor_choice_json(const SensorChoice& choice) {
+    if (!choice.chosen()) return nullptr;
+    const scanner::SensorModel sensor = chosen_sensor(choice, scanner::SensorModel{});
+    nlohmann::json keys = scanner::sensor_to_json(sensor);
+    for (const char* pose : {"position", "yaw_deg", "seed"}) keys.erase(pose);
+    return {{"sensor", choice.sensor.empty() ? nlohmann::json(nullptr) : keys},
+            {"height_m", sensor.position.z()}};
+}
+
+}  // namespace vpod::cli
