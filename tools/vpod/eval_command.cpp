@@ -185,7 +185,7 @@ void check_fingerprint(const fs::path& file, const json& line, const RunConfig& 
     if (config == line.end() || !config->is_string() || config->get<std::string>() != run.fingerprint)
         throw IoError(file, "item '" + line.value("item", std::string()) + "' was made with configuration " +
                                 (config != line.end() ? config->dump() : std::string("(none)")) + ", not this run's \"" +
-                                run.fingerprint + "\" (another database or other detector options: use another --out)");
+                                run.fingerprint + "\" (another database, other detector options or another --sensor: use another --out)");
 }
 
 // ---- the report ----
@@ -469,7 +469,7 @@ void run_eval(const EvalOptions& options) {
             if (const std::string earlier = read_run_config(out).fingerprint; earlier != run.fingerprint)
                 throw IoError(out / kConfigFile, "the run in this folder was made with configuration " + earlier +
                                                      ", not this run's " + run.fingerprint +
-                                                     " (another database or other detector options: use another --out)");
+                                                     " (another database, other detector options or another --sensor: use another --out)");
         if (fs::exists(results, missing)) for_each_result(results, [&](const json& line) { check_fingerprint(results, line, run); });
     }
     // Written first so that a killed run can be resumed and merged; an overwriting run leaves

@@ -73,11 +73,10 @@ scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::Se
 
 nlohmann::json sensor_choice_json(const SensorChoice& choice) {
     if (!choice.chosen()) return nullptr;
-    const scanner::SensorModel sensor = chosen_sensor(choice, scanner::SensorModel{});
-    nlohmann::json keys = scanner::sensor_to_json(sensor);
+    nlohmann::json keys = scanner::sensor_to_json(chosen_sensor(choice, scanner::SensorModel{}));
+    const nlohmann::json height = keys["position"][2];  // the shortest decimal of the float
     for (const char* pose : {"position", "yaw_deg", "seed"}) keys.erase(pose);
-    return {{"sensor", choice.sensor.empty() ? nlohmann::json(nullptr) : keys},
-            {"height_m", sensor.position.z()}};
+    return {{"sensor", choice.sensor.empty() ? nlohmann::json(nullptr) : keys}, {"height_m", height}};
 }
 
 }  // namespace vpod::cli

@@ -22,7 +22,7 @@ struct SensorChoice {
     bool chosen() const { return !sensor.empty() || height.has_value(); }
 };
 
-/// The most --sensor-height accepts, metres (the least is kMinSensorHeight).
+/// The heights --sensor-height accepts, metres.
 inline constexpr float kMinSensorHeight = 0.05f;
 inline constexpr float kMaxSensorHeight = 10.0f;
 
