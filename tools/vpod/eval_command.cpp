@@ -185,7 +185,8 @@ void check_fingerprint(const fs::path& file, const json& line, const RunConfig& 
     if (config == line.end() || !config->is_string() || config->get<std::string>() != run.fingerprint)
         throw IoError(file, "item '" + line.value("item", std::string()) + "' was made with configuration " +
                                 (config != line.end() ? config->dump() : std::string("(none)")) + ", not this run's \"" +
-                                run.fingerprint + "\" (another database, other detector options or another --sensor: use another --out)");
+                                run.fingerprint +
+                                "\" (another database, other detector options or another --sensor: use another --out)");
 }
 
 // ---- the report ----

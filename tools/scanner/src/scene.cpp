@@ -158,11 +158,13 @@ SensorModel parse_sensor(const Checker& check, const json& value, const std::str
         const std::string name = check.string(value["profile"], pointer + "/profile");
         const SensorProfile* profile = find_sensor_profile(name);
         if (profile == nullptr)
-            check.fail(pointer + "/profile", "unknown sensor profile '" + name + "' (one of: " + sensor_profile_names() + ")");
+            check.fail(pointer + "/profile",
+                       "unknown sensor profile '" + name + "' (one of: " + sensor_profile_names() + ")");
         sensor = profile->sensor;
     }
     if (value.contains("projection")) {
-        const std::optional<Projection> projection = parse_projection(check.string(value["projection"], pointer + "/projection"));
+        const std::optional<Projection> projection =
+            parse_projection(check.string(value["projection"], pointer + "/projection"));
         if (!projection) check.fail(pointer + "/projection", "expected one of nodding, spherical, pinhole");
         sensor.projection = *projection;
     }

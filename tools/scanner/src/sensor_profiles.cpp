@@ -78,14 +78,16 @@ std::span<const SensorProfile> sensor_profiles() {
 
 const SensorProfile* find_sensor_profile(std::string_view name) {
     const std::span<const SensorProfile> profiles = sensor_profiles();
-    const auto found = std::find_if(profiles.begin(), profiles.end(), [&](const SensorProfile& p) { return p.name == name; });
+    const auto found =
+        std::find_if(profiles.begin(), profiles.end(), [&](const SensorProfile& p) { return p.name == name; });
     return found == profiles.end() ? nullptr : &*found;
 }
 
 SensorModel sensor_profile(std::string_view name) {
     const SensorProfile* profile = find_sensor_profile(name);
     if (profile == nullptr)
-        throw std::invalid_argument("unknown sensor profile '" + std::string(name) + "' (one of: " + sensor_profile_names() + ")");
+        throw std::invalid_argument("unknown sensor profile '" + std::string(name) +
+                                    "' (one of: " + sensor_profile_names() + ")");
     return profile->sensor;
 }
 

@@ -61,8 +61,9 @@ Eigen::Isometry3f acquisition_pose(const SensorModel& sensor, double distance_m,
 /// with the floor's points dropped. The sensor's seed is varied per view (hash of seed and
 /// view index). A pinhole camera is pitched in each view so that its optical axis passes
 /// through the centre of the placed object's bounding box (a camera 1.5 m up, level, would not
-/// see an object 0.86 m ahead); its heading stays the sensor's. Throws std::invalid_argument for a mesh without triangles, a non-positive or
-/// non-finite distance, rotations < 1, or a bad sensor.
+/// see an object 0.86 m ahead); its heading stays the sensor's. Throws std::invalid_argument
+/// for a mesh without triangles, a non-positive or non-finite distance, rotations < 1, or a bad
+/// sensor.
 std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfig& config = {});
 
 }  // namespace vpod::scanner
