@@ -9,6 +9,7 @@
 #include "detector_options.hpp"
 
 #include "output_paths.hpp"
+#include "sensor_options.hpp"
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
 #include "vpod/roc_plot.hpp"
@@ -55,6 +56,7 @@ struct EvalOptions {
     bool explain = false;
     DetectorOptions detector;
     ReadOptions read;
+    SensorChoice sensor;  ///< replaces the sensor of scene files
 };
 
 /// What a run was made with: written to OUT/config.json, and each results line carries the
@@ -93,9 +95,11 @@ struct TruthScan {
 
 json read_json_file(const fs::path& path) { return vpod::read_json_file<json>(path); }
 
-/// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed).
-TruthScan scan_scene_file(const fs::path& path) {
-    const scanner::LoadedScene loaded = scanner::load_scene(path);
+/// A scene file is scanned in memory by the synthetic scanner (deterministic: the scene's seed),
+/// with the sensor the command line chose.
+TruthScan scan_scene_file(const fs::path& path, const SensorChoice& sensor) {
+    const scanner::LoadedScene loaded =
+        scanner::load_scene(path, [&](const scanner::SensorModel& scene) { return chosen_sensor(sensor, scene); });
     TruthScan scan{scanner::scan(scanner::ScanWorld(loaded.world, loaded.scene.floor), loaded.scene.sensor).cloud, {}};
     for (std::size_t i = 0; i < loaded.scene.objects.size(); ++i) {
         const scanner::SceneObject& object = loaded.scene.objects[i];
@@ -186,7 +190,8 @@ void check_fingerprint(const fs::path& file, const json& line, const RunConfig& 
     if (config == line.end() || !config->is_string() || config->get<std::string>() != run.fingerprint)
         throw IoError(file, "item '" + line.value("item", std::string()) + "' was made with configuration " +
                                 (config != line.end() ? config->dump() : std::string("(none)")) + ", not this run's \"" +
-                                run.fingerprint + "\" (another database or other detector options: use another --out)");
+                                run.fingerprint +
+                                "\" (another database, other detector options or another --sensor: use another --out)");
 }
 
 // ---- the report ----
@@ -569,6 +574,11 @@ void run_eval(const EvalOptions& options) {
         throw CLI::ValidationError("--shard", error.what());
     }
     items = shard_slice(items, shard);
+    if (options.sensor.chosen())
+        for (const BatchItem& item : items)
+            if (item.path.extension() != ".json" && item.path.extension() != ".JSON")
+                throw CLI::ValidationError("--sensor", "applies to scene files only, and " + item.path.string() +
+                                                           " is a scan");
 
     std::uint64_t database_id = 0;
     ModelDatabase database = load_database(options.db, &database_id);
@@ -576,7 +586,15 @@ void run_eval(const EvalOptions& options) {
     config.report_prefiltered = true;
     const std::size_t threads = config.threads;  // the batch's workers; each detect runs in their arena
     config.threads = 0;
-    const RunConfig run = run_config(config, options.db, database_id);
+    RunConfig run = run_config(config, options.db, database_id);
+    if (options.sensor.chosen()) {
+        // Another sensor makes other scans: its results must not mix with these on --resume or
+        // merge, so the sensor's hash goes into the fingerprint with the database's id.
+        run.document["sensor"] = sensor_choice_json(options.sensor);
+        const std::string sensor = run.document["sensor"].dump();
+        run.fingerprint = evaluation_fingerprint(config, database_id ^ fnv1a_64(std::as_bytes(std::span(sensor))));
+        run.document["fingerprint"] = run.fingerprint;
+    }
     std::unique_ptr<Detector> detector;
     try {
         detector = std::make_unique<Detector>(std::move(database), config);
@@ -604,7 +622,7 @@ void run_eval(const EvalOptions& options) {
             if (const std::string earlier = read_run_config(out).fingerprint; earlier != run.fingerprint)
                 throw IoError(out / kConfigFile, "the run in this folder was made with configuration " + earlier +
                                                      ", not this run's " + run.fingerprint +
-                                                     " (another database or other detector options: use another --out)");
+                                                     " (another database, other detector options or another --sensor: use another --out)");
         if (fs::exists(results, missing)) for_each_result(results, [&](const json& line) { check_fingerprint(results, line, run); });
     }
     // Written first so that a killed run can be resumed and merged; an overwriting run leaves
@@ -614,7 +632,7 @@ void run_eval(const EvalOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
         const std::string extension = item.path.extension().string();
-        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path)
+        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path, options.sensor)
                                                                             : read_scan_file(item.path, options.read);
         const Viewpoint& v = scan.cloud.viewpoint;
         const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
@@ -684,6 +702,7 @@ void add_eval_command(CLI::App& app) {
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
     add_detector_options(*eval, options->detector);
     add_max_points_option(*eval, options->read);
+    add_sensor_options(*eval, options->sensor);
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");
 
     auto merge = std::make_shared<MergeOptions>();
