@@ -26,6 +26,7 @@ install(TARGETS vpod)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(vpod_cli_support STATIC vpod/batch.cpp vpod/detection_json.cpp vpod/detector_options.cpp vpod/eval_record.cpp
+  vpod/input_options.cpp
   vpod/roc_plot.cpp)
 vpod_target_defaults(vpod_cli_support)
 target_include_directories(vpod_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

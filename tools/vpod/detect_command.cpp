@@ -1,11 +1,12 @@
 // vpod detect SCAN --db db.vpod --out detections.json [--cloud-out labeled.ply]
-// [--sensor-pose X Y Z [QW QX QY QZ]] [--frame world|camera] [--truth SCAN.gt.json]:
-// the VPOD detector on one scan, with an optional table of the detections against a scan's
-// ground truth (`vpod scan` writes both).
+// [--sensor-pose X Y Z [QW QX QY QZ]] [--truth SCAN.gt.json] [INPUT FRAME OPTIONS]: the VPOD
+// detector on one scan, brought into the world frame (z up, floor at z = 0) first, with an
+// optional table of the detections against a scan's ground truth (`vpod scan` writes both).
 
 #include "commands.hpp"
 #include "detection_json.hpp"
 #include "detector_options.hpp"
+#include "input_options.hpp"
 #include "option_checks.hpp"
 #include "output_paths.hpp"
 
@@ -40,22 +41,21 @@ struct DetectOptions {
     std::string cloud_out;
     std::string truth;
     std::vector<double> sensor_pose;
-    CloudFrame frame = CloudFrame::world;
+    InputOptions input;
     DetectorOptions detector;
     ReadOptions read;
     bool explain = false;
 };
 
+/// --sensor-pose, else the VIEWPOINT's position (viewpoint_pose says why not its rotation).
 Eigen::Isometry3f sensor_pose(const DetectOptions& options, const PointCloud& scan) {
-    Eigen::Vector3d origin = scan.viewpoint.origin;
-    Eigen::Quaterniond orientation = scan.viewpoint.orientation;
     const std::vector<double>& v = options.sensor_pose;
-    if (!v.empty()) {
-        if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
-        // Given in the file's coordinates; the points were recentred by origin_offset on reading.
-        origin = Eigen::Vector3d(v[0], v[1], v[2]) - scan.origin_offset;
-        if (v.size() == 7) orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
-    }
+    if (v.empty()) return viewpoint_pose(scan);
+    if (v.size() != 3 && v.size() != 7) throw CLI::ValidationError("--sensor-pose", "expected 3 or 7 numbers (x y z [qw qx qy qz])");
+    // Given in the file's coordinates; the points were recentred by origin_offset on reading.
+    const Eigen::Vector3d origin = Eigen::Vector3d(v[0], v[1], v[2]) - scan.origin_offset;
+    const Eigen::Quaterniond orientation =
+        v.size() == 7 ? Eigen::Quaterniond(v[3], v[4], v[5], v[6]) : Eigen::Quaterniond::Identity();
     if (!(orientation.norm() > 0)) throw CLI::ValidationError("--sensor-pose", "the orientation quaternion is zero");
     return Eigen::Translation3f(origin.cast<float>()) * orientation.normalized().cast<float>();
 }
@@ -66,19 +66,27 @@ Points mapped_model(const Detector& detector, const Candidate& candidate) {
     return (candidate.pose.topLeftCorner<3, 3>() * points).colwise() + candidate.pose.topRightCorner<3, 1>();
 }
 
-/// Poses and positions are in the scan's frame less `scan_offset` (PointCloud::origin_offset,
-/// zero unless the reader recentred far double coordinates): float keeps millimetres there.
+/// Poses, positions and sensor_pose are in the world frame (z up, floor at z = 0:
+/// prepared.input_to_world of the scan's frame); pose_in_input gives each best pose in the
+/// scan's own frame. The scan's frame is less `scan_offset` (PointCloud::origin_offset, zero
+/// unless the reader recentred far double coordinates): float keeps millimetres there.
 json detections_json(const DetectOptions& options, const Detector& detector, const DetectionResult& result,
-                     const Eigen::Isometry3f& pose, const Eigen::Vector3d& scan_offset) {
+                     const PreparedScan& prepared, const Eigen::Vector3d& scan_offset) {
     json detections = json::array();
-    for (const Detection& detection : result.detections)
-        detections.push_back(detection_json(detector.database(), detection, options.explain));
+    const Eigen::Matrix4f world_to_input = prepared.input_to_world.inverse().matrix();
+    for (const Detection& detection : result.detections) {
+        json item = detection_json(detector.database(), detection, options.explain);
+        const Candidate* best = detection.best_candidate();
+        item["pose_in_input"] = best ? matrix_json(world_to_input * best->pose) : json(nullptr);
+        detections.push_back(std::move(item));
+    }
     const DetectionTimings& t = result.timing;
     return {{"scan", options.scan},
             {"database", options.db},
-            {"sensor_pose", matrix_json(pose.matrix())},
+            {"sensor_pose", matrix_json(prepared.sensor_pose.matrix())},
             {"origin_offset", {scan_offset.x(), scan_offset.y(), scan_offset.z()}},
-            {"frame", options.frame == CloudFrame::camera ? "camera" : "world"},
+            {"frame", options.input.frame == CloudFrame::camera ? "camera" : "world"},
+            {"input", prepared_scan_json(prepared)},
             {"configuration", detector_config_json(detector.config())},
             {"clusters_found", result.clusters_found},
             {"segmented_points", result.segmented_points},
@@ -102,7 +110,7 @@ std::uint32_t pack_rgb(int r, int g, int b) {
 /// The scan (grey), its clusters (one muted colour each, label = cluster id) and every verified
 /// model in place (chairs orange, tables blue, others green; label = its cluster's id).
 PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const Points& world_points,
-                         const DetectionResult& result) {
+                         const Eigen::Vector3f& sensor_position, const DetectionResult& result) {
     std::vector<Points> models;
     std::vector<std::uint32_t> model_labels, model_colours;
     for (const Detection& detection : result.detections)
@@ -136,7 +144,9 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
         }
         at += models[m].cols();
     }
-    cloud.viewpoint = scan.viewpoint;
+    // In the world frame: the sensor's position there; the offset still names where the
+    // recentred coordinates came from.
+    cloud.viewpoint.origin = sensor_position.cast<double>();
     cloud.origin_offset = scan.origin_offset;
     return cloud;
 }
@@ -216,31 +226,14 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
                 wrong_class, false_positives);
 }
 
-/// What a user needs to hear about the input before trusting an empty or odd answer: a floor
-/// that is not at z = 0 (a scan in another frame), a sensor inside a cluster (a wrong pose), a
-/// --truth written for another scan.
+/// What a user needs to hear about the input before trusting an empty or odd answer: no floor
+/// found, or not at z = 0 (floor_warnings), a sensor inside a cluster (a wrong pose), a --truth
+/// written for another scan.
 std::vector<std::string> input_warnings(const DetectOptions& options, const json* truth, const PointCloud& scan,
-                                        const Points& world_points, const Eigen::Isometry3f& pose,
-                                        const DetectionResult& result) {
-    std::vector<std::string> warnings;
-    std::vector<float> heights;
-    for (Eigen::Index i = 0; i < world_points.cols(); ++i)
-        if (world_points.col(i).allFinite()) heights.push_back(world_points(2, i));
-    constexpr std::size_t kEnoughPoints = 1000;
-    constexpr float kFloorBand = 0.3f;
-    if (heights.size() >= kEnoughPoints) {
-        const auto low = heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 100);
-        std::nth_element(heights.begin(), low, heights.end());
-        if (std::abs(*low) > kFloorBand) {
-            char text[256];
-            std::snprintf(text, sizeof text,
-                          "the lowest points lie at z = %.2f m (1st percentile), not near z = 0: the detector expects "
-                          "a z-up world frame with the floor at z = 0 (see --frame and --sensor-pose)",
-                          static_cast<double>(*low));
-            warnings.push_back(text);
-        }
-    }
-    const Eigen::Vector3f sensor = pose.translation();
+                                        const PreparedScan& prepared, const DetectionResult& result) {
+    std::vector<std::string> warnings = floor_warnings(prepared);
+    const Points& world_points = prepared.points;
+    const Eigen::Vector3f sensor = prepared.sensor_pose.translation();
     for (const Detection& detection : result.detections) {
         Eigen::AlignedBox3f box;
         for (std::uint32_t i : detection.points) box.extend(world_points.col(i));
@@ -273,6 +266,8 @@ void run_detect(DetectOptions& options) {
                        {{"--out", options.out}, {"--cloud-out", options.cloud_out}});
     const PointCloud scan = read_cloud(options.scan, options.read);
     const Eigen::Isometry3f pose = sensor_pose(options, scan);
+    const std::string pose_source = options.sensor_pose.empty() ? options.scan : "--sensor-pose";
+    const PreparedScan prepared = prepare_input(options.input, scan, pose, pose_source);
     ModelDatabase database = load_database(options.db);
     const DetectorConfig config = detector_config(options.detector, database);
     std::unique_ptr<Detector> detector;
@@ -282,34 +277,34 @@ void run_detect(DetectOptions& options) {
     } catch (const std::invalid_argument& error) {
         throw IoError(options.db, error.what());
     }
-    // Mapped once: detect, the warnings and the coloured cloud all read the world frame.
-    const Points world_points = points_in_world(scan.points, pose, options.frame);
+    // Prepared once: detect, the warnings and the coloured cloud all read the world frame.
     try {
-        result = detector->detect(world_points, pose, CloudFrame::world);
+        result = detector->detect(prepared.points, prepared.sensor_pose, CloudFrame::world);
     } catch (const std::invalid_argument& error) {
         // The options were checked: what is left is the scan's (its pose or its coordinates).
-        throw IoError(options.sensor_pose.empty() ? options.scan : "--sensor-pose", error.what());
+        throw IoError(pose_source, error.what());
     }
     // Every output is made, and --truth read, before any file is written: a failure leaves them all as they were.
     // File names need not be UTF-8: replace what JSON cannot hold rather than fail after the work.
     const std::string json_text =
-        detections_json(options, *detector, result, pose, scan.origin_offset).dump(1, ' ', false, json::error_handler_t::replace) + "\n";
+        detections_json(options, *detector, result, prepared, scan.origin_offset).dump(1, ' ', false, json::error_handler_t::replace) + "\n";
     std::vector<FileContents> outputs{{options.out, json_text}};
     std::string cloud_bytes;
     if (!options.cloud_out.empty()) {
         const std::optional<CloudFormat> format = format_for_extension(options.cloud_out);
-        cloud_bytes = encode_cloud(labeled_cloud(*detector, scan, world_points, result), format.value_or(CloudFormat::PlyBinary));
+        cloud_bytes = encode_cloud(labeled_cloud(*detector, scan, prepared.points, prepared.sensor_pose.translation(), result), format.value_or(CloudFormat::PlyBinary));
         outputs.push_back({options.cloud_out, cloud_bytes});
     }
     const std::optional<json> truth =
         options.truth.empty() ? std::nullopt : std::optional<json>(read_json_file<json>(options.truth));
-    for (const std::string& warning : input_warnings(options, truth ? &*truth : nullptr, scan, world_points, pose, result))
+    for (const std::string& warning : input_warnings(options, truth ? &*truth : nullptr, scan, prepared, result))
         std::fprintf(stderr, "vpod: warning: %s\n", warning.c_str());
     if (truth) print_truth_table(options, *truth, *detector, scan, result);
     write_files_atomically(outputs);
     std::size_t classified = 0;
     for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
     const DetectionTimings& t = result.timing;
+    std::printf("%s\n", prepared_scan_summary(prepared).c_str());
     std::printf("%zu clusters, %zu kept, %zu classified in %.1f ms (segmentation %.1f, features %.1f, world %.1f, "
                 "verification %.1f); wrote %s\n",
                 result.clusters_found, result.detections.size(), classified, t.total_ms, t.segmentation_ms,
@@ -327,16 +322,14 @@ void add_detect_command(CLI::App& app) {
     command->add_option("--cloud-out", options->cloud_out,
                         "Coloured cloud: the scan, its clusters and the verified models in place (.ply, .pcd)");
     command->add_option("--sensor-pose", options->sensor_pose,
-                        "Sensor pose in the world: x y z [qw qx qy qz] (default: the scan's VIEWPOINT)")
+                        "Sensor pose: x y z [qw qx qy qz] (default: the scan's VIEWPOINT position, level)")
         ->expected(3, 7)
         ->check(kFinite);
-    command->add_option("--frame", options->frame, "world (z up, floor z = 0) or camera (z forward, y down)")
-        ->transform(CLI::CheckedTransformer(std::map<std::string, CloudFrame>{{"world", CloudFrame::world},
-                                                                              {"camera", CloudFrame::camera}}));
     command->add_option("--truth", options->truth, "Ground truth of the scan (`vpod scan`'s .gt.json): print a table");
     command->add_flag("--explain", options->explain,
                       "List every candidate of every cluster with its model, cut, distance, tilt, floor offset, "
                       "scores, evidence and verdict");
+    add_input_options(*command, options->input, true);
     add_detector_options(*command, options->detector);
     add_max_points_option(*command, options->read);
     command->callback([options] { run_detect(*options); });

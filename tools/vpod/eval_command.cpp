@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "detection_json.hpp"
 #include "detector_options.hpp"
+#include "input_options.hpp"
 
 #include "output_paths.hpp"
 #include "vpod/batch.hpp"
@@ -53,6 +54,7 @@ struct EvalOptions {
     bool overwrite = false;
     bool explain = false;
     DetectorOptions detector;
+    InputOptions input;
     ReadOptions read;
 };
 
@@ -401,6 +403,7 @@ void exit_for_failures(std::size_t failed) {
 void run_eval(const EvalOptions& options) {
     if (options.scenes.empty() == options.manifest.empty())
         throw CLI::ValidationError("eval", "give exactly one of --scenes DIR and --manifest FILE");
+    scan_frame_config(options.input, Eigen::Vector3d::Zero());  // bad input options fail the run, not each scan
     std::vector<BatchItem> items;
     if (!options.manifest.empty()) {
         items = read_manifest(options.manifest);
@@ -462,11 +465,13 @@ void run_eval(const EvalOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
         const std::string extension = item.path.extension().string();
-        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path)
-                                                                            : read_scan_file(item.path, options.read);
-        const Viewpoint& v = scan.cloud.viewpoint;
-        const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
-        const DetectionResult result = detector->detect(scan.cloud.points, pose);
+        TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path)
+                                                                      : read_scan_file(item.path, options.read);
+        const PreparedScan prepared = prepare_input(options.input, scan.cloud, viewpoint_pose(scan.cloud), item.path.string());
+        for (TruthObject& object : scan.objects)
+            object.pose = floor_pose(prepared.input_to_world * Eigen::Translation3f(object.pose.position) *
+                                     Eigen::AngleAxisf(object.pose.yaw_rad, Eigen::Vector3f::UnitZ()));
+        const DetectionResult result = detector->detect(prepared.points, prepared.sensor_pose);
         json line = scan_record_json(make_scan_record(*detector, result, scan.cloud.label, scan.objects));
         line["config"] = run.fingerprint;
         line["clusters_found"] = result.clusters_found;
@@ -530,6 +535,7 @@ void add_eval_command(CLI::App& app) {
     eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
     eval->add_flag("--explain", options->explain,
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
+    add_input_options(*eval, options->input, false);
     add_detector_options(*eval, options->detector);
     add_max_points_option(*eval, options->read);
     eval->footer("Exit status: 0, 1 usage error, 2 input error, 10 + the number of scans that failed (at most 110).");

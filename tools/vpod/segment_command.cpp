@@ -1,8 +1,10 @@
-// vpod segment IN --out-json clusters.json [--out-cloud labeled.pcd] [...]: the paper's
-// clustering stage on a scan, with the prefilter's verdict on every cluster.
+// vpod segment IN --out-json clusters.json [--out-cloud labeled.pcd] [INPUT FRAME OPTIONS] [...]:
+// the paper's clustering stage on a scan brought into the world frame (z up, floor at z = 0),
+// with the prefilter's verdict on every cluster.
 
 #include "commands.hpp"
 #include "detector_options.hpp"
+#include "input_options.hpp"
 #include "option_checks.hpp"
 #include "output_paths.hpp"
 
@@ -30,13 +32,15 @@ struct SegmentOptions {
     float leaf = 0.01f;
     std::uint32_t sor_k = 20;
     double sor_std = 2.0;
+    InputOptions input_frame;
     ReadOptions read;
 };
 
 nlohmann::json vector_json(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
 
-/// Centroids and boxes are in the input's frame less `offset` (PointCloud::origin_offset).
-nlohmann::json clusters_json(const SegmentedScan& scan, const Eigen::Vector3d& offset) {
+/// Centroids and boxes are in the world frame (prepared.input_to_world of the input's frame less
+/// `offset`, PointCloud::origin_offset).
+nlohmann::json clusters_json(const SegmentedScan& scan, const PreparedScan& prepared, const Eigen::Vector3d& offset) {
     nlohmann::json clusters = nlohmann::json::array();
     for (std::size_t c = 0; c < scan.clusters.size(); ++c) {
         const SegmentedCluster& cluster = scan.clusters[c];
@@ -49,18 +53,19 @@ nlohmann::json clusters_json(const SegmentedScan& scan, const Eigen::Vector3d& o
     }
     return {{"clusters", clusters},
             {"far_points", scan.far_points},
-            {"origin_offset", {offset.x(), offset.y(), offset.z()}}};
+            {"origin_offset", {offset.x(), offset.y(), offset.z()}},
+            {"input", prepared_scan_json(prepared)}};
 }
 
-/// The segmented points with a label field: cluster id, 0 for points in no cluster, in the
-/// input's frame (its viewpoint, and the offset a reader recentred it by).
-PointCloud labeled_cloud(const SegmentedScan& scan, const PointCloud& input) {
+/// The segmented points with a label field: cluster id, 0 for points in no cluster, in the world
+/// frame (the sensor's position there, and the offset a reader recentred the input by).
+PointCloud labeled_cloud(const SegmentedScan& scan, const PointCloud& input, const PreparedScan& prepared) {
     PointCloud cloud = PointCloud::unorganized(scan.points.cols());
     cloud.points = scan.points;
     cloud.label.assign(cloud.size(), 0);
     for (std::size_t c = 0; c < scan.clusters.size(); ++c)
         for (std::uint32_t i : scan.clusters[c].indices) cloud.label[i] = static_cast<std::uint32_t>(c + 1);
-    cloud.viewpoint = input.viewpoint;
+    cloud.viewpoint.origin = prepared.sensor_pose.translation().cast<double>();
     cloud.origin_offset = input.origin_offset;
     return cloud;
 }
@@ -72,25 +77,28 @@ void run_segment(SegmentOptions& options) {
         throw CLI::ValidationError("--min-points", "must not exceed --max-points (" +
                                                        std::to_string(config.clustering.max_points) + ")");
     const PointCloud scan = read_cloud(options.input, options.read);
+    const PreparedScan prepared = prepare_input(options.input_frame, scan, viewpoint_pose(scan), options.input);
     config.voxel_grid = options.leaf > 0 ? std::optional(VoxelGridParams{options.leaf, 1}) : std::nullopt;
     config.statistical_outliers =
         options.sor_k > 0 ? std::optional(StatisticalOutlierParams{options.sor_k, options.sor_std}) : std::nullopt;
     SegmentedScan segmented;
     try {
-        segmented = segment_scan(scan.points, config);
+        segmented = segment_scan(prepared.points, config);
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("segment", error.what());
     }
     // Both outputs are made before either is written, so a failure leaves both as they were.
-    const std::string json = clusters_json(segmented, scan.origin_offset).dump(2) + "\n";
+    const std::string json = clusters_json(segmented, prepared, scan.origin_offset).dump(2) + "\n";
     std::vector<FileContents> outputs{{options.out_json, json}};
     std::string cloud;
     if (!options.out_cloud.empty()) {
         const std::optional<CloudFormat> format = format_for_extension(options.out_cloud);
-        cloud = encode_cloud(labeled_cloud(segmented, scan), format.value_or(CloudFormat::PcdBinary));
+        cloud = encode_cloud(labeled_cloud(segmented, scan, prepared), format.value_or(CloudFormat::PcdBinary));
         outputs.push_back({options.out_cloud, cloud});
     }
+    for (const std::string& warning : floor_warnings(prepared)) std::cerr << "vpod: warning: " << warning << "\n";
     write_files_atomically(outputs);
+    std::cout << prepared_scan_summary(prepared) << "\n";
     std::size_t kept = 0;
     for (const SegmentedCluster& cluster : segmented.clusters) kept += cluster.verdict == PrefilterVerdict::Kept;
     std::cout << segmented.clusters.size() << " clusters (" << kept << " kept by the prefilter) from "
@@ -106,7 +114,7 @@ void add_segment_command(CLI::App& app) {
     auto options = std::make_shared<SegmentOptions>();
     CLI::App* command = app.add_subcommand(
         "segment", "Segment a scan into clusters (outlier removal, voxel grid, ground removal, clustering, prefilter)");
-    command->add_option("IN", options->input, "Scan (PCD, PLY or XYZ), z up, floor at z = 0")->required();
+    command->add_option("IN", options->input, "Scan (PCD, PLY or XYZ)")->required();
     command->add_option("--out-json", options->out_json, "Clusters as JSON")->required();
     command->add_option("--out-cloud", options->out_cloud, "Segmented points with a label field (cluster id, 0 = none)");
     command->add_option("--leaf", options->leaf, "Voxel grid leaf in metres (0: no downsampling)")
@@ -123,6 +131,7 @@ void add_segment_command(CLI::App& app) {
         ->capture_default_str()->check(whole_number<std::uint32_t>())->check(CLI::Range(0u, kMaxMeanK));
     command->add_option("--sor-std", options->sor_std, "Statistical outlier removal std multiplier")
         ->capture_default_str()->check(kFinite);
+    add_input_options(*command, options->input_frame, true);
     // --max-points is the largest cluster here (vpod segment's first meaning of it).
     add_max_points_option(*command, options->read, "--max-input-points");
     threaded_callback(*command, [options] { run_segment(*options); });
