@@ -45,3 +45,9 @@ if(Python3_Interpreter_FOUND)
     COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_compare_test.py
             ${PROJECT_SOURCE_DIR}/tools/bench-compare)
 endif()
+
+# PCL's real Kinect frames through vpod detect and segment with --frame camera --floor auto.
+if(Python3_Interpreter_FOUND)
+  add_test(NAME tools_real_scans
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_scans_test.sh $<TARGET_FILE:vpod> ${VPOD_DATA_DIR})
+endif()

@@ -1,5 +1,6 @@
 #include "vpod/engine/scan_frame.hpp"
 
+#include "vpod/engine/segmentation.hpp"
 #include "vpod/kernels/ground_removal.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -26,7 +27,8 @@ void require(bool condition, const std::string& message) {
 
 /// The kept columns whose coordinates were already seen in an earlier kept column, set to NaN;
 /// returns how many. Sorting by the coordinates' bits (then the column) makes the first copy
-/// the one kept whatever the thread count. Columns must fit 32 bits (Indices do).
+/// the one kept whatever the thread count. Columns must fit 32 bits (Indices do). Points beyond
+/// kMaxCoordinate (a driver's FLT_MAX sentinels) are left for the segmentation to count.
 std::size_t collapse_duplicates(Points& points) {
     // (x and y bits, z bits and column): sorted, copies of a point are adjacent, first copy first.
     using Key = std::pair<std::uint64_t, std::uint64_t>;
@@ -34,7 +36,7 @@ std::size_t collapse_duplicates(Points& points) {
     std::vector<Key> keys;
     keys.reserve(static_cast<std::size_t>(points.cols()));
     for (Eigen::Index i = 0; i < points.cols(); ++i)
-        if (points.col(i).allFinite())
+        if (points.col(i).allFinite() && points.col(i).cwiseAbs().maxCoeff() <= kMaxCoordinate)
             keys.emplace_back(bits(points(0, i)) << 32 | bits(points(1, i)), bits(points(2, i)) << 32 | static_cast<std::uint64_t>(i));
     tbb::parallel_sort(keys.begin(), keys.end());
     std::size_t collapsed = 0;
