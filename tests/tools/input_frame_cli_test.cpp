@@ -137,6 +137,16 @@ TEST_F(InputFrameCli, EvalTakesTheInputOptionsAndRefusesBadOnesBeforeAnyScan) {
         EXPECT_NEAR(plain["furniture"][0]["position"][axis].get<float>(),
                     levelled["furniture"][0]["position"][axis].get<float>(), 0.01f);
 
+    // The input options are part of the run's fingerprint: --resume does not mix the two.
+    const json plain_config = json::parse(slurp(dir_ / "plain" / "config.json"));
+    const json fitted_config = json::parse(slurp(dir_ / "fitted" / "config.json"));
+    EXPECT_NE(plain_config.at("fingerprint"), fitted_config.at("fingerprint"));
+    EXPECT_EQ(fitted_config.at("input").at("floor"), "auto");
+    EXPECT_FALSE(plain_config.contains("input"));
+    const test::RunResult mixed = eval("plain", "--floor auto --resume");
+    EXPECT_NE(mixed.status, 0);
+    EXPECT_NE(mixed.err.find("configuration"), std::string::npos) << mixed.err;
+
     for (const std::string bad : {"--crop 0,0,0,1,-1,1", "--min-range nan", "--floor-z inf", "--up q", "--floor auto --floor-z 1"}) {
         const test::RunResult refused = eval("bad", bad);
         EXPECT_EQ(refused.status, 1) << bad << ": " << refused.err;

@@ -427,7 +427,12 @@ void run_eval(const EvalOptions& options) {
     config.report_prefiltered = true;
     const std::size_t threads = config.threads;  // the batch's workers; each detect runs in their arena
     config.threads = 0;
-    const RunConfig run = run_config(config, options.db, database_id);
+    RunConfig run = run_config(config, options.db, database_id);
+    if (const json input = input_options_json(options.input); !input.is_null()) {
+        run.fingerprint = input_fingerprint(run.fingerprint, options.input);
+        run.document["fingerprint"] = run.fingerprint;
+        run.document["input"] = input;
+    }
     std::unique_ptr<Detector> detector;
     try {
         detector = std::make_unique<Detector>(std::move(database), config);

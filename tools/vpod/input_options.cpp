@@ -3,12 +3,15 @@
 #include "detection_json.hpp"
 #include "option_checks.hpp"
 
+#include "vpod/engine/database_file.hpp"
 #include "vpod/io/error.hpp"
 
 #include <algorithm>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <span>
 #include <stdexcept>
 
 namespace vpod::cli {
@@ -106,6 +109,26 @@ const char* floor_mode_name(FloorMode mode) {
 }
 
 }  // namespace
+
+json input_options_json(const InputOptions& options) {
+    json given = json::object();
+    if (options.frame == CloudFrame::camera) given["frame"] = "camera";
+    if (options.up != "z") given["up"] = options.up;
+    if (options.min_range > 0.0f) given["min_range_m"] = options.min_range;
+    if (!options.crop.empty()) given["crop"] = options.crop;
+    if (!options.floor.empty()) given["floor"] = options.floor;
+    if (!options.floor_z.empty()) given["floor_z_m"] = options.floor_z.front();
+    return given.empty() ? json(nullptr) : given;
+}
+
+std::string input_fingerprint(const std::string& fingerprint, const InputOptions& options) {
+    const json given = input_options_json(options);
+    if (given.is_null()) return fingerprint;
+    const std::string text = fingerprint + "/" + given.dump();
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016" PRIx64, fnv1a_64(std::as_bytes(std::span(text.data(), text.size()))));
+    return hex;
+}
 
 json prepared_scan_json(const PreparedScan& p) {
     const FloorFit& f = p.floor;

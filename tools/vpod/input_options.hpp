@@ -46,6 +46,15 @@ PreparedScan prepare_input(const InputOptions& options, const PointCloud& scan, 
 /// sensor height, inliers, plane), the points dropped and collapsed, and input_to_world.
 nlohmann::json prepared_scan_json(const PreparedScan& prepared);
 
+/// The options as given, for `vpod eval`'s config.json; null when every one is at its default
+/// (the scans are used as they are).
+nlohmann::json input_options_json(const InputOptions& options);
+
+/// `fingerprint` (evaluation_fingerprint) for a run with these input options: the same when
+/// they are all defaults, else a hash of both, so that --resume and merge never mix scans
+/// prepared otherwise.
+std::string input_fingerprint(const std::string& fingerprint, const InputOptions& options);
+
 /// One line for the printed summary: the floor and the points dropped.
 std::string prepared_scan_summary(const PreparedScan& prepared);
 
