@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 namespace vpod {
@@ -96,6 +97,35 @@ TEST_F(InputFrameCli, ATiltedLoweredScanIsLevelledAndItsChairPosedInTheInputFram
         << found << "\nexpected\n" << expected;
     const float angle = Eigen::AngleAxisf(Eigen::Matrix3f(found.topLeftCorner<3, 3>().transpose() * expected.topLeftCorner<3, 3>())).angle();
     EXPECT_LT(angle, 3.0f * std::numbers::pi_v<float> / 180.0f);
+
+    // --truth, moved with the scan, is compared in the world frame: the chair's footprint error
+    // is what it is in the original scan.
+    json truth = json::parse(slurp(dir_ / "scans" / "far_chair.gt.json"));
+    for (json& object : truth.at("objects")) {
+        const Eigen::Vector3f p(object["position"][0].get<float>(), object["position"][1].get<float>(),
+                                object["position"][2].get<float>());
+        const Eigen::Vector3f q = to_input * p;
+        object["position"] = {q.x(), q.y(), q.z()};
+    }
+    std::ofstream(dir_ / "tilted.gt.json") << truth.dump();
+    const auto footprint_error = [&](const std::string& scan, const std::string& truth_file, const std::string& options) {
+        const test::RunResult table =
+            run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "t.json").string() + " --truth " + truth_file + " " + options);
+        EXPECT_EQ(table.status, 0) << table.err;
+        EXPECT_NE(table.out.find("furniture found: 1 of 1"), std::string::npos) << table.out;
+        std::istringstream rows(table.out);
+        for (std::string row; std::getline(rows, row);)
+            if (row.ends_with(" correct")) {  // a true positive; its xy error is the column before
+                std::istringstream fields(row.substr(0, row.size() - 8));
+                std::string field, last;
+                while (fields >> field) last = field;
+                return std::stof(last);
+            }
+        ADD_FAILURE() << table.out;
+        return 0.0f;
+    };
+    EXPECT_NEAR(footprint_error((dir_ / "tilted.pcd").string(), (dir_ / "tilted.gt.json").string(), "--floor auto"),
+                footprint_error(scan_, (dir_ / "scans" / "far_chair.gt.json").string(), ""), 0.02f);
 
     // Without --floor auto the floor is warned about.
     const test::RunResult unlevelled = run("detect " + (dir_ / "tilted.pcd").string() + " --db " + db_ + " --out " + (dir_ / "u.json").string());

@@ -154,7 +154,7 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
 /// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
 /// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
 void print_truth_table(const DetectOptions& options, const json& truth, const Detector& detector, const PointCloud& scan,
-                       const DetectionResult& result) {
+                       const PreparedScan& prepared, const DetectionResult& result) {
     if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
     std::map<std::uint32_t, json> objects;
     try {
@@ -199,8 +199,10 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
                 // Footprint centre of the mapped model against the object's position.
                 const Points m = mapped_model(detector, *best);
                 const Eigen::Vector2f centre = (m.rowwise().minCoeff() + m.rowwise().maxCoeff()).head<2>() / 2;
+                // The truth is in the scan's frame, the model in the world's.
                 const json& p = object->second.at("position");
-                const Eigen::Vector2f truth_xy(p.at(0).get<float>(), p.at(1).get<float>());
+                const Eigen::Vector2f truth_xy =
+                    (prepared.input_to_world * Eigen::Vector3f(p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>())).head<2>();
                 std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_xy).norm()));
                 break;
             }
@@ -299,7 +301,7 @@ void run_detect(DetectOptions& options) {
         options.truth.empty() ? std::nullopt : std::optional<json>(read_json_file<json>(options.truth));
     for (const std::string& warning : input_warnings(options, truth ? &*truth : nullptr, scan, prepared, result))
         std::fprintf(stderr, "vpod: warning: %s\n", warning.c_str());
-    if (truth) print_truth_table(options, *truth, *detector, scan, result);
+    if (truth) print_truth_table(options, *truth, *detector, scan, prepared, result);
     write_files_atomically(outputs);
     std::size_t classified = 0;
     for (const Detection& detection : result.detections) classified += detection.object_class.has_value();
