@@ -147,6 +147,19 @@ TEST_F(InputFrameCli, AYUpScanIsTurnedByUpAndAKnownFloorShiftedByFloorZ) {
     EXPECT_TRUE(chair_pose(shifted, "pose").isApprox(original, 1e-3f));
 }
 
+TEST_F(InputFrameCli, DetectWarnsWhenFloorAutoFindsNoFloor) {
+    std::ofstream wall(dir_ / "wall.xyz");
+    for (int i = 0; i < 100; ++i)
+        for (int k = 0; k < 100; ++k) wall << 3.0 << ' ' << 0.02 * i << ' ' << 0.02 * k << '\n';
+    wall.close();
+    const test::RunResult result =
+        run("detect " + (dir_ / "wall.xyz").string() + " --db " + db_ + " --out " + (dir_ / "w.json").string() + " --floor auto");
+    ASSERT_EQ(result.status, 0) << result.err;
+    EXPECT_NE(result.err.find("--floor auto found no floor"), std::string::npos) << result.err;
+    EXPECT_NE(result.out.find("no floor found"), std::string::npos) << result.out;
+    EXPECT_FALSE(json::parse(slurp(dir_ / "w.json")).at("input").at("floor").at("found").get<bool>());
+}
+
 TEST_F(InputFrameCli, EvalTakesTheInputOptionsAndRefusesBadOnesBeforeAnyScan) {
     const auto eval = [&](const std::string& out, const std::string& options) {
         return run("eval --scenes " + (dir_ / "scans").string() + " --db " + db_ + " --out " + (dir_ / out).string() + " " + options);
