@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "detection_json.hpp"
 #include "detector_options.hpp"
+#include "input_options.hpp"
 
 #include "output_paths.hpp"
 #include "sensor_options.hpp"
@@ -55,6 +56,7 @@ struct EvalOptions {
     bool overwrite = false;
     bool explain = false;
     DetectorOptions detector;
+    InputOptions input;
     ReadOptions read;
     SensorChoice sensor;  ///< replaces the sensor of scene files
 };
@@ -558,6 +560,7 @@ void exit_for_failures(std::size_t failed) {
 void run_eval(const EvalOptions& options) {
     if (options.scenes.empty() == options.manifest.empty())
         throw CLI::ValidationError("eval", "give exactly one of --scenes DIR and --manifest FILE");
+    scan_frame_config(options.input, Eigen::Vector3d::Zero());  // bad input options fail the run, not each scan
     std::vector<BatchItem> items;
     if (!options.manifest.empty()) {
         items = read_manifest(options.manifest);
@@ -594,6 +597,11 @@ void run_eval(const EvalOptions& options) {
         const std::string sensor = run.document["sensor"].dump();
         run.fingerprint = evaluation_fingerprint(config, database_id ^ fnv1a_64(std::as_bytes(std::span(sensor))));
         run.document["fingerprint"] = run.fingerprint;
+    }
+    if (const json input = input_options_json(options.input); !input.is_null()) {
+        run.fingerprint = input_fingerprint(run.fingerprint, options.input);
+        run.document["fingerprint"] = run.fingerprint;
+        run.document["input"] = input;
     }
     std::unique_ptr<Detector> detector;
     try {
@@ -632,11 +640,13 @@ void run_eval(const EvalOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
         const std::string extension = item.path.extension().string();
-        const TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path, options.sensor)
-                                                                            : read_scan_file(item.path, options.read);
-        const Viewpoint& v = scan.cloud.viewpoint;
-        const Eigen::Isometry3f pose = Eigen::Translation3f(v.origin.cast<float>()) * v.orientation.cast<float>();
-        const DetectionResult result = detector->detect(scan.cloud.points, pose);
+        TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path, options.sensor)
+                                                                      : read_scan_file(item.path, options.read);
+        const PreparedScan prepared = prepare_input(options.input, scan.cloud, viewpoint_pose(scan.cloud), item.path.string());
+        for (TruthObject& object : scan.objects)
+            object.pose = floor_pose(prepared.input_to_world * Eigen::Translation3f(object.pose.position) *
+                                     Eigen::AngleAxisf(object.pose.yaw_rad, Eigen::Vector3f::UnitZ()));
+        const DetectionResult result = detector->detect(prepared.points, prepared.sensor_pose);
         json line = scan_record_json(make_scan_record(*detector, result, scan.cloud.label, scan.objects));
         line["config"] = run.fingerprint;
         line["clusters_found"] = result.clusters_found;
@@ -700,6 +710,7 @@ void add_eval_command(CLI::App& app) {
     eval->add_option("--shard", options->shard, "Run slice I of N (0-based: I/N, as SLURM_ARRAY_TASK_ID)");
     eval->add_flag("--explain", options->explain,
                    "Add every candidate of every cluster (model, cut, distance, tilt, scores, verdict) to each results line");
+    add_input_options(*eval, options->input, false);
     add_detector_options(*eval, options->detector);
     add_max_points_option(*eval, options->read);
     add_sensor_options(*eval, options->sensor);
