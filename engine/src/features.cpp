@@ -21,8 +21,16 @@ void validate_feature_recipe(const FeatureRecipe& recipe) {
 
 std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices,
                                             const Eigen::Vector3f& viewpoint, const FeatureRecipe& recipe) {
-    const SurfaceNormals normals =
-        estimate_cluster_normals(points, indices, {recipe.normal_k, recipe.normal_radius_m, viewpoint});
+    return describe_points(points, indices,
+                           estimate_cluster_normals(points, indices, {recipe.normal_k, recipe.normal_radius_m, viewpoint}),
+                           viewpoint, recipe);
+}
+
+std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices, const SurfaceNormals& normals,
+                                            const Eigen::Vector3f& viewpoint, const FeatureRecipe& recipe) {
+    if (normals.size() != indices.size())
+        throw std::invalid_argument("describe_points: " + std::to_string(normals.size()) + " normals for " +
+                                    std::to_string(indices.size()) + " points");
     const auto valid = static_cast<std::size_t>(std::count(normals.valid.begin(), normals.valid.end(), 1));
     if (valid < recipe.min_points) return std::nullopt;
     VfhParams params;

@@ -1,5 +1,8 @@
 #include "vpod/engine/model_database.hpp"
 
+#include "vpod/kernels/normals.hpp"
+
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +29,105 @@ Eigen::Vector3f mean_of(const Points& points, const Indices& indices) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (std::uint32_t i : indices) sum += points.col(i).cast<double>();
     return (sum / static_cast<double>(indices.size())).cast<float>();
+}
+
+/// One view's full model and its entries (full_model still unset), or why it failed.
+struct ViewModels {
+    FullModel full;
+    std::vector<ModelEntry> entries;
+    std::vector<VfhHistogram> vfh;
+    std::string error;
+};
+
+/// The normals of a cut's points (entry i for cut.points[i]), from the neighbours among the
+/// cut's points only, as describe_points would estimate them, but at a fraction of the cost:
+/// a point farther than the radius above the plane on the cut axis keeps its whole
+/// neighbourhood, hence its full-model normal, so only the points near the plane are estimated
+/// again, among the cut's points near enough to be their neighbours. The margin covers the
+/// rounding of the projections.
+SurfaceNormals cut_normals(const Points& points, const PartialCut& cut, const Eigen::Vector3f& left,
+                           const SurfaceNormals& full, const NormalParams& params) {
+    constexpr float kMargin = 1e-4f;
+    const float redo_below = cut.plane + params.radius + kMargin;
+    const float near_below = redo_below + params.radius + kMargin;
+    std::vector<float> coordinate(cut.points.size());
+    Indices near;
+    for (std::size_t i = 0; i < cut.points.size(); ++i) {
+        coordinate[i] = cut_coordinate(cut.kind, left, points.col(cut.points[i]));
+        if (coordinate[i] < near_below) near.push_back(cut.points[i]);
+    }
+    const SurfaceNormals near_normals = estimate_cluster_normals(points, near, params);
+    SurfaceNormals normals;
+    normals.normals.resize(3, static_cast<Eigen::Index>(cut.points.size()));
+    normals.curvature.resize(cut.points.size());
+    normals.valid.resize(cut.points.size());
+    for (std::size_t i = 0, j = 0; i < cut.points.size(); ++i) {
+        const bool is_near = coordinate[i] < near_below;
+        const SurfaceNormals& from = is_near && coordinate[i] < redo_below ? near_normals : full;
+        const std::size_t k = &from == &full ? cut.points[i] : j;
+        normals.normals.col(static_cast<Eigen::Index>(i)) = from.normals.col(static_cast<Eigen::Index>(k));
+        normals.curvature[i] = from.curvature[k];
+        normals.valid[i] = from.valid[k];
+        j += is_near;
+    }
+    return normals;
+}
+
+/// The full model of one view and its entries, as build_model_database documents.
+ViewModels view_models(const ModelView& view, const std::vector<std::string>& classes, const DatabaseConfig& config) {
+    const std::string what = "build_model_database: view '" + view.name + "'";
+    ViewModels out;
+    FullModel& full = out.full;
+    full.class_id = static_cast<std::uint32_t>(std::lower_bound(classes.begin(), classes.end(), view.object_class) -
+                                               classes.begin());
+    full.name = view.name;
+    full.viewpoint = view.viewpoint;
+    full.object_pose = view.object_pose;
+    full.points = model_points(view.points, config.features);
+    if (static_cast<std::size_t>(full.points.cols()) < config.features.min_points)
+        throw std::invalid_argument(what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +
+                                    std::to_string(config.features.min_points));
+    if (static_cast<std::size_t>(full.points.cols()) > kMaxCount) throw std::invalid_argument(what + ": too many points");
+    std::vector<PartialCut> cuts;
+    Eigen::Vector3f left;
+    try {
+        cuts = partial_models(full.points, full.viewpoint, config.partial);
+        left = left_axis(full.points, full.viewpoint);
+    } catch (const std::invalid_argument& error) {
+        throw std::invalid_argument(what + ": " + error.what());
+    }
+    PartialCut whole{CutKind::full, 0, 0, 0, Indices(static_cast<std::size_t>(full.points.cols()))};
+    std::iota(whole.points.begin(), whole.points.end(), 0u);
+    const NormalParams normal_params{config.features.normal_k, config.features.normal_radius_m, full.viewpoint};
+    const SurfaceNormals full_normals = estimate_cluster_normals(full.points, whole.points, normal_params);
+    cuts.insert(cuts.begin(), std::move(whole));
+    for (PartialCut& cut : cuts) {
+        if (cut.points.size() < config.features.min_points) continue;
+        std::optional<VfhHistogram> vfh;
+        if (cut.kind == CutKind::full)
+            vfh = describe_points(full.points, cut.points, full_normals, full.viewpoint, config.features);
+        else if (config.features.normal_k > 0)  // a k-nearest neighbourhood has no bound a cut could leave whole
+            vfh = describe_points(full.points, cut.points, full.viewpoint, config.features);
+        else
+            vfh = describe_points(full.points, cut.points, cut_normals(full.points, cut, left, full_normals, normal_params),
+                                  full.viewpoint, config.features);
+        if (!vfh) {
+            if (cut.kind == CutKind::full)
+                throw std::invalid_argument(what + ": fewer than " + std::to_string(config.features.min_points) +
+                                            " points with a normal (normal_radius_m too small?)");
+            continue;
+        }
+        ModelEntry entry;
+        entry.class_id = full.class_id;
+        entry.kind = cut.kind;
+        entry.cut_m = cut.cut_m;
+        entry.remaining_extent_m = cut.remaining_extent_m;
+        entry.centroid = mean_of(full.points, cut.points);
+        entry.points = std::move(cut.points);
+        out.entries.push_back(std::move(entry));
+        out.vfh.push_back(*vfh);
+    }
+    return out;
 }
 
 void validate(const DatabaseConfig& config) {
@@ -61,55 +163,29 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
     database.classes.erase(std::unique(database.classes.begin(), database.classes.end()), database.classes.end());
     if (views.size() > kMaxCount) throw std::invalid_argument("build_model_database: too many views");
 
-    // Serial over views: the kernels below run in parallel themselves and give the same
-    // result for any thread count, so the database does too.
-    for (const ModelView& view : views) {
-        const std::string what = "build_model_database: view '" + view.name + "'";
-        FullModel full;
-        full.class_id = static_cast<std::uint32_t>(
-            std::lower_bound(database.classes.begin(), database.classes.end(), view.object_class) -
-            database.classes.begin());
-        full.name = view.name;
-        full.viewpoint = view.viewpoint;
-        full.object_pose = view.object_pose;
-        full.points = model_points(view.points, config.features);
-        if (static_cast<std::size_t>(full.points.cols()) < config.features.min_points)
-            throw std::invalid_argument(what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +
-                                        std::to_string(config.features.min_points));
-        if (static_cast<std::size_t>(full.points.cols()) > kMaxCount) throw std::invalid_argument(what + ": too many points");
-        std::vector<PartialCut> cuts;
+    // Views in parallel, each into its own slot, joined in view order: the kernels give the
+    // same result for any thread count, so the database does too. The first failing view (in
+    // view order, not the first to fail in time) names the error.
+    std::vector<ViewModels> built(views.size());
+    tbb::parallel_for(std::size_t{0}, views.size(), [&](std::size_t v) {
         try {
-            cuts = partial_models(full.points, full.viewpoint, config.partial);
+            built[v] = view_models(views[v], database.classes, config);
         } catch (const std::invalid_argument& error) {
-            throw std::invalid_argument(what + ": " + error.what());
+            built[v].error = error.what();
         }
+    });
+    for (ViewModels& view : built) {
+        if (!view.error.empty()) throw std::invalid_argument(view.error);
+        if (view.entries.size() > kMaxCount - database.entries.size())
+            throw std::invalid_argument("build_model_database: too many entries");
         const auto full_id = static_cast<std::uint32_t>(database.full_models.size());
-
-        PartialCut whole{CutKind::full, 0, 0, Indices(static_cast<std::size_t>(full.points.cols()))};
-        std::iota(whole.points.begin(), whole.points.end(), 0u);
-        cuts.insert(cuts.begin(), std::move(whole));
-        for (PartialCut& cut : cuts) {
-            if (cut.points.size() < config.features.min_points) continue;
-            const std::optional<VfhHistogram> vfh = describe_points(full.points, cut.points, full.viewpoint, config.features);
-            if (!vfh) {
-                if (cut.kind == CutKind::full)
-                    throw std::invalid_argument(what + ": fewer than " + std::to_string(config.features.min_points) +
-                                                " points with a normal (normal_radius_m too small?)");
-                continue;
-            }
-            if (database.entries.size() == kMaxCount) throw std::invalid_argument("build_model_database: too many entries");
-            ModelEntry entry;
-            entry.class_id = full.class_id;
-            entry.full_model = full_id;
-            entry.kind = cut.kind;
-            entry.cut_m = cut.cut_m;
-            entry.remaining_extent_m = cut.remaining_extent_m;
-            entry.centroid = mean_of(full.points, cut.points);
-            entry.points = std::move(cut.points);
-            database.entries.push_back(std::move(entry));
-            database.vfh.append(*vfh);
+        for (std::size_t e = 0; e < view.entries.size(); ++e) {
+            view.entries[e].full_model = full_id;
+            database.entries.push_back(std::move(view.entries[e]));
+            database.vfh.append(view.vfh[e]);
         }
-        database.full_models.push_back(std::move(full));
+        database.full_models.push_back(std::move(view.full));
+        view = ViewModels{};
     }
     return database;
 }

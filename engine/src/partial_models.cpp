@@ -25,6 +25,7 @@ void cuts_along(CutKind kind, const std::vector<float>& removal, const PartialMo
         PartialCut cut;
         cut.kind = kind;
         cut.cut_m = static_cast<float>(k) * params.step_m;
+        cut.plane = plane;
         float kept_low = std::numeric_limits<float>::infinity();
         for (std::size_t i = 0; i < removal.size(); ++i)
             if (removal[i] >= plane) {
@@ -50,6 +51,16 @@ std::string_view cut_kind_name(CutKind kind) {
         case CutKind::right: return "right";
     }
     return "unknown";
+}
+
+float cut_coordinate(CutKind kind, const Eigen::Vector3f& left, const Eigen::Vector3f& point) {
+    switch (kind) {
+        case CutKind::bottom: return point.z();
+        case CutKind::left: return -left.dot(point);  // the leftmost go first
+        case CutKind::right: return left.dot(point);
+        case CutKind::full: break;
+    }
+    throw std::invalid_argument("cut_coordinate: a full model has no cut axis");
 }
 
 Eigen::Vector3f left_axis(const Points& points, const Eigen::Vector3f& viewpoint) {
@@ -82,19 +93,15 @@ std::vector<PartialCut> partial_models(const Points& points, const Eigen::Vector
     const Eigen::Vector3f left = left_axis(points, viewpoint);
 
     const std::size_t n = static_cast<std::size_t>(points.cols());
-    std::vector<float> bottom(n), from_left(n), from_right(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto p = points.col(static_cast<Eigen::Index>(i));
-        const bool valid = p.allFinite();
-        const float side = left.dot(p);
-        bottom[i] = valid ? p.z() : std::numeric_limits<float>::quiet_NaN();
-        from_left[i] = valid ? -side : std::numeric_limits<float>::quiet_NaN();  // leftmost go first
-        from_right[i] = valid ? side : std::numeric_limits<float>::quiet_NaN();
-    }
     std::vector<PartialCut> cuts;
-    cuts_along(CutKind::bottom, bottom, params, cuts);
-    cuts_along(CutKind::left, from_left, params, cuts);
-    cuts_along(CutKind::right, from_right, params, cuts);
+    std::vector<float> removal(n);
+    for (const CutKind kind : {CutKind::bottom, CutKind::left, CutKind::right}) {
+        for (std::size_t i = 0; i < n; ++i) {
+            const Eigen::Vector3f p = points.col(static_cast<Eigen::Index>(i));
+            removal[i] = p.allFinite() ? cut_coordinate(kind, left, p) : std::numeric_limits<float>::quiet_NaN();
+        }
+        cuts_along(kind, removal, params, cuts);
+    }
     return cuts;
 }
 

@@ -4,6 +4,7 @@
 // compare like with like; so there is one recipe, the database records it (`.vpod`), and the
 // detector takes it from the database it is given.
 
+#include "vpod/kernels/normals.hpp"
 #include "vpod/kernels/types.hpp"
 #include "vpod/kernels/vfh.hpp"
 #include "vpod/kernels/voxel_grid.hpp"
@@ -50,6 +51,12 @@ void validate_feature_recipe(const FeatureRecipe& recipe);
 /// than recipe.min_points of them get a normal. The points are taken as they are: downsampling
 /// (recipe.voxel_grid) is the caller's, done once for a whole scan or view.
 std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices,
+                                            const Eigen::Vector3f& viewpoint, const FeatureRecipe& recipe);
+
+/// The same from normals the caller already has, estimated as the recipe says: entry i of
+/// `normals` belongs to points.col(indices[i]). The model database reuses a full model's
+/// normals for the points of a cut whose neighbourhood the cut leaves whole.
+std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices, const SurfaceNormals& normals,
                                             const Eigen::Vector3f& viewpoint, const FeatureRecipe& recipe);
 
 }  // namespace vpod

@@ -50,8 +50,15 @@ struct PartialCut {
     CutKind kind = CutKind::bottom;
     float cut_m = 0;                 ///< how far the plane moved in: k x step_m
     float remaining_extent_m = 0;    ///< measured extent of the kept points on the cut axis
+    /// The plane's place on the cut axis: the kept points are those with cut_coordinate >= plane.
+    float plane = 0;
     Indices points;                  ///< kept columns of the view's points, ascending
 };
+
+/// Where `point` lies on the axis of a cut of `kind` (bottom, left or right), the axis
+/// pointing into the object, so that a cut removes the smallest values first: z for bottom,
+/// -left . p for left, left . p for right (`left` from left_axis). Not for CutKind::full.
+float cut_coordinate(CutKind kind, const Eigen::Vector3f& left, const Eigen::Vector3f& point);
 
 /// The horizontal unit vector to the left of a sensor at `viewpoint` looking at `points`
 /// (z x d). Throws std::invalid_argument when the points have no finite column, or the
