@@ -4,10 +4,14 @@
 #include "vpod/io/error.hpp"
 #include "vpod/io/input_file.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <new>
 #include <stdexcept>
@@ -81,6 +85,7 @@ std::string meta_section(const ModelDatabase& db) {
     for (const std::string& name : db.classes) put_string(out, name);
     put(out, static_cast<std::uint32_t>(db.full_models.size()));
     for (const FullModel& full : db.full_models) put_string(out, full.name);
+    put_string(out, db.acquisition_sensor);
     return out;
 }
 
@@ -212,7 +217,7 @@ Layout parse_layout(std::span<const std::byte> image, const std::filesystem::pat
         for (std::size_t i = end_of_previous; i < offset; ++i)
             if (image[i] != std::byte{0}) fail("corrupted padding before section '" + std::string(kSectionNames[s]) + "'");
         layout.sections[s] = image.subspan(offset, size);
-        if (fnv1a_64(layout.sections[s]) != hash)
+        if (section_checksum(layout.sections[s]) != hash)
             fail("section '" + std::string(kSectionNames[s]) + "' is corrupted (checksum mismatch)");
         end_of_previous = offset + size;
     }
@@ -256,6 +261,23 @@ HistogramMatrix copy_rows(std::span<const std::byte> vfh, std::size_t rows, cons
 void check_group_sums(const HistogramMatrix& rebuilt, std::span<const std::byte> stored, const std::filesystem::path& name) {
     if (rebuilt.rows() > 0 && std::memcmp(rebuilt.view().group_sums, stored.data(), stored.size()) != 0)
         throw IoError(name, "section 'vfh group sums': not the sums of the vfh rows");
+}
+
+/// body(i) for i in [0, count) in parallel; what the first failing record (in file order,
+/// whatever the thread count) threw is rethrown, so a bad file gets the same message on any
+/// machine.
+template <class Body>
+void for_each_record(std::size_t count, const Body& body) {
+    std::vector<std::exception_ptr> errors(count);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64), [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) try {
+                body(i);
+            } catch (...) {
+                errors[i] = std::current_exception();
+            }
+    });
+    for (const std::exception_ptr& error : errors)
+        if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -310,7 +332,7 @@ std::string encode_database(const ModelDatabase& db) {
         offsets[s] = offset;
         put(table, s), put(table, 0u);
         put(table, static_cast<std::uint64_t>(offset)), put(table, static_cast<std::uint64_t>(sections[s].size()));
-        put(table, fnv1a_64(as_bytes(sections[s])));
+        put(table, section_checksum(as_bytes(sections[s])));
         offset += sections[s].size();
     }
     const std::size_t file_size = align(offset);
@@ -338,6 +360,30 @@ std::uint64_t fnv1a_64(std::span<const std::byte> bytes) {
     std::uint64_t hash = 0xcbf29ce484222325ull;
     for (std::byte b : bytes) hash = (hash ^ static_cast<std::uint64_t>(b)) * 0x100000001b3ull;
     return hash;
+}
+
+std::uint64_t section_checksum(std::span<const std::byte> bytes) {
+    constexpr std::uint64_t kBasis = 0xcbf29ce484222325ull, kPrime = 0x100000001b3ull;
+    std::array<std::uint64_t, 4> lanes{kBasis, kBasis + 1, kBasis + 2, kBasis + 3};
+    const std::size_t words = bytes.size() / sizeof(std::uint64_t);
+    std::size_t w = 0;
+    for (; w + lanes.size() <= words; w += lanes.size())
+        for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
+            std::uint64_t word;
+            std::memcpy(&word, bytes.data() + (w + lane) * sizeof word, sizeof word);
+            lanes[lane] = (lanes[lane] ^ word) * kPrime;
+        }
+    for (std::size_t lane = 0; w < words; ++w, ++lane) {
+        std::uint64_t word;
+        std::memcpy(&word, bytes.data() + w * sizeof word, sizeof word);
+        lanes[lane] = (lanes[lane] ^ word) * kPrime;
+    }
+    std::array<std::byte, sizeof lanes + sizeof(std::uint64_t)> folded{};
+    std::memcpy(folded.data(), lanes.data(), sizeof lanes);
+    const std::span<const std::byte> tail = bytes.subspan(words * sizeof(std::uint64_t));
+    std::memcpy(folded.data() + sizeof lanes, tail.data(), tail.size());
+    // The length tells a tail of zero bytes from none.
+    return fnv1a_64(folded) ^ (static_cast<std::uint64_t>(bytes.size()) * kPrime);
 }
 
 ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name,
@@ -374,15 +420,17 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     const std::size_t full_count = meta.get_count(4);
     std::vector<std::string> names(full_count);
     for (std::string& n : names) n = meta.get_string();
+    db.acquisition_sensor = meta.get_string();
     if (meta.remaining() != 0) meta.fail("trailing bytes");
 
-    Reader full(layout.sections[kFull], name, kSectionNames[kFull]);
-    if (layout.sections[kFull].size() != full_count * kFullRecordBytes) full.fail("size is not one record per full model");
+    if (layout.sections[kFull].size() != full_count * kFullRecordBytes)
+        Reader(layout.sections[kFull], name, kSectionNames[kFull]).fail("size is not one record per full model");
     const std::span<const std::byte> points = layout.sections[kPoints];
     if (points.size() % (3 * sizeof(float)) != 0) Reader(points, name, kSectionNames[kPoints]).fail("not whole points");
     const std::size_t point_total = points.size() / (3 * sizeof(float));
     db.full_models.resize(full_count);
-    for (std::size_t f = 0; f < full_count; ++f) {
+    for_each_record(full_count, [&](std::size_t f) {
+        Reader full(layout.sections[kFull].subspan(f * kFullRecordBytes, kFullRecordBytes), name, kSectionNames[kFull]);
         FullModel& model = db.full_models[f];
         model.name = std::move(names[f]);
         model.class_id = full.get<std::uint32_t>();
@@ -407,18 +455,19 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
         model.points.resize(3, static_cast<Eigen::Index>(count));
         if (count > 0) std::memcpy(model.points.data(), points.data() + offset * 3 * sizeof(float), count * 3 * sizeof(float));
         if (!model.points.allFinite()) Reader(points, name, kSectionNames[kPoints]).fail("a point is not finite");
-    }
+    });
 
     const std::span<const std::byte> entry_bytes = layout.sections[kEntries];
-    Reader entries(entry_bytes, name, kSectionNames[kEntries]);
-    if (entry_bytes.size() % kEntryRecordBytes != 0) entries.fail("not whole records");
+    if (entry_bytes.size() % kEntryRecordBytes != 0) Reader(entry_bytes, name, kSectionNames[kEntries]).fail("not whole records");
     const std::size_t entry_count = entry_bytes.size() / kEntryRecordBytes;
     const std::span<const std::byte> masks = layout.sections[kMasks];
     Reader mask_reader(masks, name, kSectionNames[kMasks]);
     if (masks.size() % sizeof(std::uint64_t) != 0) mask_reader.fail("not whole words");
     const std::size_t word_total = masks.size() / sizeof(std::uint64_t);
     db.entries.resize(entry_count);
-    for (ModelEntry& e : db.entries) {
+    for_each_record(entry_count, [&](std::size_t index) {
+        Reader entries(entry_bytes.subspan(index * kEntryRecordBytes, kEntryRecordBytes), name, kSectionNames[kEntries]);
+        ModelEntry& e = db.entries[index];
         e.class_id = entries.get<std::uint32_t>();
         e.full_model = entries.get<std::uint32_t>();
         const auto kind = entries.get<std::uint32_t>();
@@ -445,7 +494,7 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
             }
         }
         if (e.points.size() != count) mask_reader.fail("a mask does not hold its entry's point count");
-    }
+    });
 
     // The rows are copied out, so the image need not be aligned here.
     const std::size_t rows = rows_of(layout);

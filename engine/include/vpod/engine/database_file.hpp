@@ -3,9 +3,10 @@
 //
 //   header (64 bytes): magic "VPODDB\r\n", u32 format version, u32 section count, u64 file
 //     size, u64 FNV-1a 64 of the section table, u64 FNV-1a 64 of the header's first 32 bytes
-//   section table: per section u32 id, u32 0, u64 offset, u64 size, u64 FNV-1a 64 of its bytes
+//   section table: per section u32 id, u32 0, u64 offset, u64 size, u64 section_checksum of
+//     its bytes
 //   sections, each starting on a 64-byte boundary: meta (cut parameters, the feature recipe,
-//     classes, names), full models
+//     classes, names, the acquisition sensor's text), full models
 //     (class, viewpoint, point range, object pose if known),
 //     points, entries, point masks (per entry a bit per point of its full model), vfh (rows x
 //     histogram_stride(308) floats, padding zero) and vfh group sums (HistogramMatrixView::
@@ -27,10 +28,11 @@
 
 namespace vpod {
 
-/// 3: the meta section records the whole feature recipe (normal k, VFH switches besides the
-/// leaf, normal radius and minimum points); 2 added each full model's object pose. Older files
-/// are refused (rebuild them).
-inline constexpr std::uint32_t kDatabaseFormatVersion = 3;
+/// 4: the meta section ends with the acquisition sensor's text, and sections are checked with
+/// section_checksum (byte-wise FNV-1a held loading a library database to 1 GB/s); 3 recorded
+/// the whole feature recipe; 2 added each full model's object pose. Older files are refused
+/// (rebuild them).
+inline constexpr std::uint32_t kDatabaseFormatVersion = 4;
 
 /// The file's bytes. Throws std::invalid_argument for a database whose parts disagree (a row
 /// count that is not the entry count, an index past its full model's points).
@@ -39,8 +41,13 @@ std::string encode_database(const ModelDatabase& database);
 /// encode_database, written with write_file_atomically. Throws IoError or as encode_database.
 void save_database(const ModelDatabase& database, const std::filesystem::path& path);
 
-/// FNV-1a 64 of `bytes`: the file's checksum.
+/// FNV-1a 64 of `bytes`: the checksum of the header and the section table.
 std::uint64_t fnv1a_64(std::span<const std::byte> bytes);
+
+/// The checksum of a section: FNV-1a's step applied to whole 8-byte words in four interleaved
+/// lanes (word i in lane i mod 4), then the lanes and the last bytes folded together by
+/// fnv1a_64. Every change of a single word changes it; it reads several GB/s.
+std::uint64_t section_checksum(std::span<const std::byte> bytes);
 
 /// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and
 /// every VFH bin (finite, >= 0). With `content_id`, also returns what identifies the content:

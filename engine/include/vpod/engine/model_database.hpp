@@ -121,6 +121,10 @@ struct ModelDatabase {
     std::vector<ModelEntry> entries;
     HistogramMatrix vfh{kVfhBins};
     DatabaseConfig config;             ///< what it was built with
+    /// The sensor the views were acquired with, as JSON text that the engine keeps but never
+    /// reads (the scanner's sensor_to_json and a profile name; `vpod db build` writes the JSON
+    /// string "unknown" when it does not know). Shown by `vpod db info`.
+    std::string acquisition_sensor;
 
     /// The entry's points as a 3 x N matrix (a copy).
     Points entry_points(std::size_t entry) const;
