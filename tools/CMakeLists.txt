@@ -16,8 +16,10 @@ add_executable(vpod
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine vpod::scanner CLI11::CLI11 nlohmann_json::nlohmann_json)
-# `vpod db build --default` reads the reference objects from the source tree unless --reference.
-target_compile_definitions(vpod PRIVATE VPOD_REFERENCE_DIR="${VPOD_DATA_DIR}/reference")
+# `vpod db build --default` reads the furniture library (or, with --reference, the paper's two
+# reference objects) from the source tree unless --objects names another folder.
+target_compile_definitions(vpod PRIVATE VPOD_REFERENCE_DIR="${VPOD_DATA_DIR}/reference"
+                                         VPOD_LIBRARY_DIR="${VPOD_DATA_DIR}/library")
 install(TARGETS vpod)
 
 # The vpod program's pieces that have tests (and a fuzzer) of their own: batch runs over many

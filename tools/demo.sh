@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job on built-in defaults: installs what vpod needs, builds it, builds the default model
-# database (the reference chair and table; cached in build/demo), scans an office scene of
-# data/office30 with the synthetic laser, detects the furniture in it, and prints the detections
-# against the scene's ground truth. Writes build/demo/detections.json and the coloured cloud
+# database (the furniture library: every builtin chair and table type and the shipped meshes;
+# cached in build/demo), scans an office scene of data/office30 with the synthetic laser, detects
+# the furniture in it, and prints the detections against the scene's ground truth. Writes build/demo/detections.json and the coloured cloud
 # build/demo/detections.ply (scan grey, clusters pastel, verified chairs orange, tables blue).
 # Usage: tools/demo.sh [SCENE.json]   (default: data/office30/office_05.json)
 set -euo pipefail

@@ -1,7 +1,8 @@
 // vpod db build / vpod db info: the model database of full and partial models (paper IV-A).
 // `build --models DIR` reads what `vpod acquire` writes (PCDs listed in manifest.json, in DIR
-// or in each of its subfolders); `build --default` acquires the reference chair and table
-// (data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
+// or in each of its subfolders); `build --default` acquires the furniture library (one object
+// spec per chair or table type, data/library/*.json; with --reference the paper's chair and
+// table, data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
 
 #include "commands.hpp"
 #include "detector_options.hpp"
@@ -17,8 +18,10 @@
 #include "vpod/io/json_text.hpp"
 #include "vpod/scanner/acquire.hpp"
 #include "vpod/scanner/furniture.hpp"
+#include "vpod/scanner/scene.hpp"
 
 #include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -37,7 +40,11 @@ namespace {
 struct DbBuildOptions {
     std::string models, out;
     bool use_default = false;
-    std::string reference = VPOD_REFERENCE_DIR;
+    bool reference = false;         ///< the paper's two objects instead of the library
+    std::string objects;            ///< another folder of object specs; "" for the shipped one
+    std::vector<std::string> types;  ///< spec names to keep; empty keeps all
+    scanner::SensorModel sensor = scanner::AcquireConfig{}.sensor;
+    std::string sensor_profile;     ///< the profile the sensor came from; "" when none
     std::uint64_t seed = 1;
     DatabaseConfig config;
     float leaf_m = 0.01f;
@@ -68,8 +75,32 @@ std::optional<Eigen::Isometry3f> manifest_object_pose(const nlohmann::json& mani
     return scanner::acquisition_pose(model, scan["distance_m"].get<double>(), scan["rotation_deg"].get<double>());
 }
 
-/// The views of one `vpod acquire` folder, in manifest order.
-void read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& views) {
+/// What a database records of its acquisition sensor (ModelDatabase::acquisition_sensor):
+/// {"sensor": sensor_to_json's object, "profile": its name when it came from one}.
+nlohmann::json sensor_record(const nlohmann::json& sensor, const std::string& profile) {
+    nlohmann::json record{{"sensor", sensor}};
+    if (!profile.empty()) record["profile"] = profile;
+    return record;
+}
+
+const nlohmann::json kUnknownSensor = "unknown";
+
+/// A manifest's sensor record, "unknown" when it holds no sensor (written by hand).
+nlohmann::json manifest_sensor(const nlohmann::json& manifest) {
+    const nlohmann::json sensor = manifest.value("sensor", nlohmann::json());
+    if (!sensor.is_object()) return kUnknownSensor;
+    const nlohmann::json profile = manifest.value("profile", nlohmann::json());
+    return sensor_record(sensor, profile.is_string() ? profile.get<std::string>() : "");
+}
+
+/// Acquired views with the sensor they were acquired with.
+struct AcquiredViews {
+    std::vector<ModelView> views;
+    nlohmann::json sensor = kUnknownSensor;
+};
+
+/// The views of one `vpod acquire` folder, in manifest order; returns its sensor record.
+nlohmann::json read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& views) {
     const std::filesystem::path manifest = folder / "manifest.json";
     const nlohmann::json json = read_json_file<nlohmann::json>(manifest);
     if (!json.is_object() || !json.contains("scans") || !json["scans"].is_array())
@@ -86,13 +117,25 @@ void read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& 
         views.push_back({view_class, std::filesystem::path(file).stem().string(), cloud.points,
                          cloud.viewpoint.origin.cast<float>(), manifest_object_pose(json, scan)});
     }
+    return manifest_sensor(json);
 }
 
-std::vector<ModelView> views_from_folder(const std::filesystem::path& dir) {
-    std::vector<ModelView> views;
+/// The sensor of views from several folders: theirs when they agree, "unknown" when one does
+/// not say, else the distinct records in folder order.
+nlohmann::json common_sensor(const std::vector<nlohmann::json>& sensors) {
+    nlohmann::json distinct = nlohmann::json::array();
+    for (const nlohmann::json& sensor : sensors) {
+        if (sensor == kUnknownSensor) return kUnknownSensor;
+        if (std::find(distinct.begin(), distinct.end(), sensor) == distinct.end()) distinct.push_back(sensor);
+    }
+    return distinct.size() == 1 ? distinct[0] : distinct;
+}
+
+AcquiredViews views_from_folder(const std::filesystem::path& dir) {
+    AcquiredViews out;
     if (std::filesystem::exists(dir / "manifest.json")) {
-        read_manifest(dir, views);
-        return views;
+        out.sensor = read_manifest(dir, out.views);
+        return out;
     }
     std::error_code error;
     std::vector<std::filesystem::path> folders;
@@ -101,28 +144,66 @@ std::vector<ModelView> views_from_folder(const std::filesystem::path& dir) {
     if (error) throw IoError(dir, "cannot list the folder: " + error.message());
     std::sort(folders.begin(), folders.end());
     if (folders.empty()) throw IoError(dir, "no manifest.json here or in its subfolders (vpod acquire writes one)");
-    for (const std::filesystem::path& folder : folders) read_manifest(folder, views);
-    return views;
+    std::vector<nlohmann::json> sensors;
+    for (const std::filesystem::path& folder : folders) sensors.push_back(read_manifest(folder, out.views));
+    out.sensor = common_sensor(sensors);
+    return out;
 }
 
-/// The reference chair and table acquired as `vpod acquire --object` does (same seed, same
-/// sensor), named as its files are.
-std::vector<ModelView> default_views(const std::filesystem::path& reference, std::uint64_t seed) {
+/// One object spec of a --default build: its name (the file's stem) and file.
+struct ObjectSpec {
+    std::string name;
+    std::filesystem::path file;
+};
+
+/// The object specs (*.json) of `folder` by name, or of them those named in `types`, in the
+/// folder's order. Throws CLI::ValidationError for a name not there, listing those that are.
+std::vector<ObjectSpec> object_specs(const std::filesystem::path& folder, const std::vector<std::string>& types) {
+    std::vector<ObjectSpec> specs;
+    std::error_code error;
+    for (const auto& item : std::filesystem::directory_iterator(folder, error))
+        if (item.path().extension() == ".json" && item.is_regular_file())
+            specs.push_back({item.path().stem().string(), item.path()});
+    if (error) throw IoError(folder, "cannot list the folder: " + error.message());
+    std::sort(specs.begin(), specs.end(), [](const ObjectSpec& a, const ObjectSpec& b) { return a.name < b.name; });
+    if (specs.empty()) throw IoError(folder, "no object spec (*.json) here");
+    if (types.empty()) return specs;
+    std::string known;
+    for (const ObjectSpec& spec : specs) known += (known.empty() ? "" : ", ") + spec.name;
+    std::vector<ObjectSpec> chosen;
+    for (const ObjectSpec& spec : specs)
+        if (std::find(types.begin(), types.end(), spec.name) != types.end()) chosen.push_back(spec);
+    for (const std::string& type : types)
+        if (std::none_of(specs.begin(), specs.end(), [&](const ObjectSpec& spec) { return spec.name == type; }))
+            throw CLI::ValidationError("--types", "no object '" + type + "' in " + folder.string() + " (known: " + known + ")");
+    return chosen;
+}
+
+/// The objects acquired as `vpod acquire --object` does with `sensor` (its seed included),
+/// named as its files are and prefixed by the spec's name: "office_chair_d086_r0225". Objects
+/// are acquired in parallel (each scan runs in parallel too), joined in spec order: the views
+/// are the same for any thread count.
+std::vector<ModelView> default_views(const std::vector<ObjectSpec>& specs, const scanner::SensorModel& sensor) {
+    std::vector<scanner::SceneObject> objects;
+    std::vector<TriangleMesh> meshes;
+    for (const ObjectSpec& spec : specs) {
+        objects.push_back(scanner::parse_object_spec(read_json_file<nlohmann::json>(spec.file), spec.file));
+        meshes.push_back(scanner::object_mesh(objects.back(), spec.file, ""));
+    }
+    scanner::AcquireConfig config;
+    config.sensor = sensor;
+    std::vector<std::vector<scanner::AcquiredView>> acquired(specs.size());
+    tbb::parallel_for(std::size_t{0}, specs.size(), [&](std::size_t i) { acquired[i] = scanner::acquire(meshes[i], config); });
     std::vector<ModelView> views;
-    for (const char* name : {"chair", "table"}) {
-        const std::filesystem::path file = reference / (std::string(name) + ".json");
-        const scanner::SceneObject object = scanner::parse_object_spec(read_json_file<nlohmann::json>(file), file);
-        scanner::AcquireConfig config;
-        config.sensor.seed = seed;
-        for (scanner::AcquiredView& view : scanner::acquire(scanner::object_mesh(object, file, ""), config)) {
+    for (std::size_t i = 0; i < specs.size(); ++i)
+        for (scanner::AcquiredView& view : acquired[i]) {
             char suffix[32];
             std::snprintf(suffix, sizeof suffix, "_d%03d_r%04d", static_cast<int>(std::lround(view.distance_m * 100)),
                           static_cast<int>(std::lround(view.rotation_deg * 10)));
-            views.push_back({std::string(scanner::class_name(object.object_class)), name + std::string(suffix),
+            views.push_back({std::string(scanner::class_name(objects[i].object_class)), specs[i].name + suffix,
                              std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>(),
                              scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
         }
-    }
     return views;
 }
 
@@ -153,30 +234,53 @@ std::string summary(const ModelDatabase& db) {
 void run_build(DbBuildOptions options) {
     if (options.models.empty() == !options.use_default)
         throw CLI::ValidationError("db build", "give exactly one of --models DIR and --default");
+    if (!options.use_default && (options.reference || !options.objects.empty() || !options.types.empty()))
+        throw CLI::ValidationError("db build", "--reference, --objects and --types choose the objects of --default");
     options.config.features.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
                                                    : std::nullopt;
-    const std::filesystem::path models = options.models, reference = options.reference;
-    check_output_paths(options.use_default ? std::vector<NamedPath>{{"--reference", reference / "chair.json"},
-                                                                    {"--reference", reference / "table.json"}}
-                                           : std::vector<NamedPath>{{"--models", models / "manifest.json"}},
-                       {{"--out", options.out}});
+    const std::filesystem::path models = options.models;
+    const std::filesystem::path objects =
+        !options.objects.empty() ? options.objects : options.reference ? VPOD_REFERENCE_DIR : VPOD_LIBRARY_DIR;
     const auto start = std::chrono::steady_clock::now();
-    const std::vector<ModelView> views =
-        options.use_default ? default_views(options.reference, options.seed) : views_from_folder(options.models);
-    const auto acquired = std::chrono::steady_clock::now();
+    std::vector<NamedPath> inputs{{"--models", models / "manifest.json"}};
+    std::vector<ObjectSpec> specs;
+    if (options.use_default) {
+        specs = object_specs(objects, options.types);
+        inputs.clear();
+        for (const ObjectSpec& spec : specs) inputs.push_back({"--objects", spec.file});
+    }
+    check_output_paths(inputs, {{"--out", options.out}});
+    options.sensor.seed = options.seed;
+    AcquiredViews acquired;
+    if (options.use_default) {
+        acquired.views = default_views(specs, options.sensor);
+        acquired.sensor = sensor_record(scanner::sensor_to_json(options.sensor), options.sensor_profile);
+    } else {
+        acquired = views_from_folder(options.models);
+    }
+    const auto read = std::chrono::steady_clock::now();
     ModelDatabase db;
     try {
-        db = build_model_database(views, options.config);
+        db = build_model_database(acquired.views, options.config);
     } catch (const std::invalid_argument& error) {
         throw CLI::ValidationError("db build", error.what());
     }
+    db.acquisition_sensor = acquired.sensor.dump();
+    const auto built = std::chrono::steady_clock::now();
     const std::string bytes = encode_database(db);
     write_file_atomically(options.out, bytes);
     const auto done = std::chrono::steady_clock::now();
     auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    std::printf("wrote %s: %s, %.1f MB (%s %.1f s, build %.1f s)\n", options.out.c_str(), summary(db).c_str(),
-                static_cast<double>(bytes.size()) / 1e6, options.use_default ? "acquire" : "read",
-                seconds(start, acquired), seconds(acquired, done));
+    std::printf("wrote %s: %s, %.1f MB (%s %.1f s, features %.1f s, write %.1f s)\n", options.out.c_str(),
+                summary(db).c_str(), static_cast<double>(bytes.size()) / 1e6, options.use_default ? "acquire" : "read",
+                seconds(start, read), seconds(read, built), seconds(built, done));
+}
+
+/// The recorded sensor as JSON: the text parsed, or the text itself as a string when it is not
+/// JSON (a file written by another program).
+nlohmann::json recorded_sensor(const ModelDatabase& db) {
+    nlohmann::json sensor = nlohmann::json::parse(db.acquisition_sensor, nullptr, false);
+    return sensor.is_discarded() ? nlohmann::json(db.acquisition_sensor) : sensor;
 }
 
 void run_info(const DbInfoOptions& options) {
@@ -204,6 +308,7 @@ void run_info(const DbInfoOptions& options) {
             {"partial_models", db.entries.size() - db.full_models.size()},
             {"entries", db.entries.size()},
             {"full_model_points", points},
+            {"sensor", recorded_sensor(db)},
             {"parameters",
              {{"step_m", c.partial.step_m},
               {"min_extent_m", c.partial.min_extent_m},
@@ -221,6 +326,10 @@ void run_info(const DbInfoOptions& options) {
     std::printf("  cuts: step %.3g m until %.3g-%.3g m remain\n", static_cast<double>(c.partial.step_m),
                 static_cast<double>(c.partial.min_extent_m), static_cast<double>(c.partial.max_extent_m));
     std::printf("  features: %s\n", feature_recipe_json(c.features).dump().c_str());
+    const nlohmann::json sensor = recorded_sensor(db);
+    std::printf("  sensor: %s\n",
+                (sensor.is_string() ? sensor.get<std::string>() : sensor.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
+                    .c_str());
     std::printf("  %-10s %6s %6s %6s %6s %6s\n", "class", "full", "bottom", "left", "right", "total");
     for (std::size_t k = 0; k < db.classes.size(); ++k) {
         const auto& n = counts[k];
@@ -236,11 +345,18 @@ void add_db_command(CLI::App& app) {
     db->require_subcommand(1);
 
     auto build = std::make_shared<DbBuildOptions>();
-    CLI::App* b = db->add_subcommand("build", "Build a database from acquired views (--models) or the reference objects");
+    CLI::App* b = db->add_subcommand("build", "Build a database from acquired views (--models) or the furniture library");
     b->add_option("--models", build->models, "Folder of `vpod acquire` output (manifest.json here or in subfolders)");
-    b->add_flag("--default", build->use_default, "Acquire the reference chair and table (7 x 16 views each) and build");
-    b->add_option("--reference", build->reference, "Folder with chair.json and table.json for --default")
-        ->capture_default_str();
+    b->add_flag("--default", build->use_default,
+                "Acquire every object of the furniture library (data/library: each builtin chair and table type and "
+                "the shipped meshes; 7 x 16 views each) and build");
+    b->add_flag("--reference", build->reference,
+                "With --default: the paper's setting, its reference chair and table alone (data/reference)");
+    b->add_option("--objects", build->objects,
+                  "With --default: a folder of object specs (*.json, as vpod acquire --object reads) instead")
+        ->excludes("--reference");
+    b->add_option("--types", build->types, "With --default: only these objects, by spec name (e.g. office_chair,desk)")
+        ->delimiter(',');
     b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")
         ->capture_default_str()->check(whole_number<std::uint64_t>());
     b->add_option("--out", build->out, "Database file to write")->required();
