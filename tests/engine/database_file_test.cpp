@@ -106,6 +106,32 @@ TEST(DatabaseFile, RoundTripsBitForBit) {
     EXPECT_THROW(load_database(path), IoError);
 }
 
+TEST(DatabaseFile, KeepsTheAcquisitionSensorsTextAsItIs) {
+    ModelDatabase db = small_database();
+    for (const std::string& sensor : {std::string(R"({"profile":"ptu-hokuyo","sensor":{"position":[0,0,1.5]}})"),
+                                     std::string("\"unknown\""), std::string(), std::string("not json \0 at all", 17)}) {
+        db.acquisition_sensor = sensor;
+        const std::string file = encode_database(db);
+        EXPECT_EQ(decode_database(bytes_of(file), "db.vpod").acquisition_sensor, sensor);
+    }
+}
+
+TEST(DatabaseFile, SectionChecksumSeesEveryWordAndTheLength) {
+    std::string bytes(203, '\0');
+    const std::uint64_t zero = section_checksum(bytes_of(bytes));
+    EXPECT_NE(section_checksum(bytes_of(bytes.substr(0, 202))), zero);  // a zero byte less
+    for (std::size_t i = 0; i < bytes.size(); i += 7) {
+        std::string changed = bytes;
+        changed[i] = 1;
+        EXPECT_NE(section_checksum(bytes_of(changed)), zero) << i;
+    }
+    std::string swapped = bytes;
+    swapped[0] = 1, swapped[8] = 2;
+    std::string other = bytes;
+    other[0] = 2, other[8] = 1;
+    EXPECT_NE(section_checksum(bytes_of(swapped)), section_checksum(bytes_of(other)));
+}
+
 TEST(DatabaseFile, RefusesToEncodeANonRigidObjectPose) {
     ModelDatabase db = small_database();
     db.full_models[0].object_pose->linear() *= 2.0f;
@@ -171,7 +197,7 @@ TEST(DatabaseFile, RecordsTheWholeFeatureRecipeAndItsContentId) {
 
 TEST(DatabaseFile, RefusesOtherVersionsAndOtherFiles) {
     std::string file = encode_database(small_database());
-    for (const int older : {1, 2}) {
+    for (const int older : {1, 2, 3}) {
         file[8] = static_cast<char>(older);
         EXPECT_NE(refusal(file).find("format version " + std::to_string(older) + ", this build reads version " +
                                      std::to_string(kDatabaseFormatVersion)),
@@ -339,6 +365,65 @@ TEST_F(DbCommand, BuildsFromAModelsFolderAndReportsIt) {
     ASSERT_EQ(run("db info " + db, &out, &err), 0) << err;
     EXPECT_NE(out.find("chair"), std::string::npos) << out;
     EXPECT_NE(out.find("table"), std::string::npos) << out;
+}
+
+TEST_F(DbCommand, RecordsTheSensorOfTheManifests) {
+    write_object("box_chair", "chair", {0.45f, 0.45f, 0.9f}, 1);
+    std::string out, err;
+    const std::string models = (dir_ / "models").string(), db = (dir_ / "db.vpod").string();
+    ASSERT_EQ(run("db build --models " + models + " --out " + db, &out, &err), 0) << err;
+    ASSERT_EQ(run("db info --json " + db, &out, &err), 0) << err;
+    EXPECT_EQ(nlohmann::json::parse(out)["sensor"], "unknown");  // a manifest without a sensor
+    ASSERT_EQ(run("db info " + db, &out, &err), 0) << err;
+    EXPECT_NE(out.find("sensor: unknown"), std::string::npos) << out;
+
+    const std::filesystem::path manifest = dir_ / "models" / "box_chair" / "manifest.json";
+    nlohmann::json json = nlohmann::json::parse(slurp(manifest));
+    const nlohmann::json sensor{{"position", {0, 0, 1.27}}, {"seed", 7}};
+    json["sensor"] = sensor;
+    json["profile"] = "ptu-hokuyo";
+    std::ofstream(manifest) << json;
+    ASSERT_EQ(run("db build --models " + models + " --out " + db, &out, &err), 0) << err;
+    ASSERT_EQ(run("db info --json " + db, &out, &err), 0) << err;
+    EXPECT_EQ(nlohmann::json::parse(out)["sensor"], (nlohmann::json{{"sensor", sensor}, {"profile", "ptu-hokuyo"}}));
+
+    // Two objects acquired with different sensors: both are recorded.
+    write_object("box_table", "table", {0.61f, 1.19f, 0.75f}, 1);
+    const std::filesystem::path other = dir_ / "models" / "box_table" / "manifest.json";
+    json = nlohmann::json::parse(slurp(other));
+    json["sensor"] = {{"position", {0, 0, 1.5}}};
+    std::ofstream(other) << json;
+    ASSERT_EQ(run("db build --models " + models + " --out " + db, &out, &err), 0) << err;
+    ASSERT_EQ(run("db info --json " + db, &out, &err), 0) << err;
+    const nlohmann::json both = nlohmann::json::parse(out)["sensor"];
+    ASSERT_TRUE(both.is_array()) << both;
+    EXPECT_EQ(both.size(), 2u);
+}
+
+TEST_F(DbCommand, DefaultBuildsTheChosenLibraryObjectsAndRecordsItsSensor) {
+    std::string out, err;
+    const std::string db = (dir_ / "db.vpod").string();
+    EXPECT_EQ(run("db build --default --types stool,sofa --out " + db, &out, &err), 1);
+    EXPECT_NE(err.find("no object 'sofa'"), std::string::npos) << err;
+    EXPECT_NE(err.find("known: armchair, aws_chair_a, aws_kitchen_table, desk, four_leg_chair"), std::string::npos) << err;
+    EXPECT_EQ(run("db build --default --reference --objects " + dir_.string() + " --out " + db, &out, &err), 1);
+    write_object("box_chair", "chair", {0.45f, 0.45f, 0.9f}, 1);
+    EXPECT_EQ(run("db build --models " + (dir_ / "models").string() + " --types stool --out " + db, &out, &err), 1);
+    EXPECT_NE(err.find("choose the objects of --default"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(db));
+
+    ASSERT_EQ(run("db build --default --types stool --seed 3 --out " + db, &out, &err), 0) << err;
+    const ModelDatabase built = load_database(db);
+    ASSERT_EQ(built.classes, std::vector<std::string>{"chair"});
+    ASSERT_EQ(built.full_models.size(), 112u);
+    EXPECT_EQ(built.full_models[0].name, "stool_d086_r0000");
+    EXPECT_EQ(built.full_models[17].name, "stool_d109_r0225");
+    ASSERT_EQ(run("db info --json " + db, &out, &err), 0) << err;
+    const nlohmann::json sensor = nlohmann::json::parse(out)["sensor"];
+    EXPECT_EQ(sensor["sensor"]["tilt_min_deg"], -85) << sensor;  // vpod acquire's sensor
+    EXPECT_EQ(sensor["sensor"]["seed"], 3) << sensor;
+    ASSERT_EQ(run("db info " + db, &out, &err), 0) << err;
+    EXPECT_NE(out.find("sensor: {\"sensor\":{"), std::string::npos) << out;
 }
 
 TEST_F(DbCommand, DetectWritesOneEntryPerKeptClusterWithTheDocumentedFields) {

@@ -1,0 +1,55 @@
+// The furniture library that `vpod db build --default` acquires (data/library): one object
+// spec per builtin chair and table type, plus the shipped meshes.
+
+#include "vpod/io/json_text.hpp"
+#include "vpod/scanner/furniture.hpp"
+#include "vpod/scanner/scene.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <set>
+#include <string>
+#include <variant>
+
+namespace vpod {
+namespace {
+
+const std::filesystem::path kLibrary = std::filesystem::path(VPOD_DATA_DIR) / "library";
+
+TEST(FurnitureLibrary, HoldsASpecForEveryBuiltinChairAndTableType) {
+    for (const scanner::BuiltinType& type : scanner::builtin_types()) {
+        if (type.object_class == scanner::ObjectClass::other) continue;
+        const std::filesystem::path file = kLibrary / (type.name + ".json");
+        ASSERT_TRUE(std::filesystem::exists(file)) << type.name << ": add " << file << " (the default database's library)";
+        const scanner::SceneObject object = scanner::parse_object_spec(read_json_file<nlohmann::json>(file), file);
+        const auto* builtin = std::get_if<scanner::BuiltinSource>(&object.source);
+        ASSERT_NE(builtin, nullptr) << file;
+        EXPECT_EQ(builtin->type, type.name);
+        EXPECT_EQ(object.object_class, type.object_class) << file;
+    }
+}
+
+TEST(FurnitureLibrary, EverySpecParsesAndBuildsAChairOrATable) {
+    std::set<std::string> meshes;
+    std::size_t specs = 0;
+    for (const auto& item : std::filesystem::directory_iterator(kLibrary)) {
+        if (item.path().extension() != ".json") continue;
+        ++specs;
+        const scanner::SceneObject object =
+            scanner::parse_object_spec(read_json_file<nlohmann::json>(item.path()), item.path());
+        EXPECT_NE(object.object_class, scanner::ObjectClass::other) << item.path();
+        EXPECT_GT(scanner::object_mesh(object, item.path(), "").triangle_count(), 0u) << item.path();
+        if (const auto* mesh = std::get_if<scanner::MeshSource>(&object.source))
+            meshes.insert(mesh->resolved.filename().string());
+    }
+    EXPECT_EQ(meshes, (std::set<std::string>{"aws_ChairA_01.obj", "aws_KitchenTable_01.obj"}));
+    std::size_t furniture_types = 0;
+    for (const scanner::BuiltinType& type : scanner::builtin_types())
+        furniture_types += type.object_class != scanner::ObjectClass::other;
+    EXPECT_EQ(specs, furniture_types + meshes.size());  // nothing else in the library
+}
+
+}  // namespace
+}  // namespace vpod
