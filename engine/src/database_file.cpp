@@ -41,6 +41,16 @@ constexpr std::size_t kEntryRecordBytes = 48;  // u32 class, u32 full, u8 kind +
 
 std::size_t mask_words(Eigen::Index points) { return (static_cast<std::size_t>(points) + 63) / 64; }
 
+/// What is wrong with a point mask for a full model of `points` points, or nullptr.
+const char* mask_problem(std::span<const std::uint64_t> words, std::size_t count, Eigen::Index points) {
+    if (words.size() != mask_words(points)) return "point mask does not have one word per 64 full-model points";
+    const auto tail = static_cast<unsigned>(points % 64);
+    if (tail != 0 && (words.back() >> tail) != 0) return "point mask has a bit past its full model's points";
+    std::size_t set = 0;
+    for (const std::uint64_t word : words) set += static_cast<std::size_t>(std::popcount(word));
+    return set == count ? nullptr : "point mask does not hold its entry's point count";
+}
+
 std::span<const std::byte> as_bytes(std::string_view text) { return std::as_bytes(std::span(text.data(), text.size())); }
 
 // ---- writing ----
@@ -102,10 +112,8 @@ void check_consistent(const ModelDatabase& db) {
         if (e.full_model >= db.full_models.size() || e.class_id >= db.classes.size() ||
             static_cast<std::size_t>(e.kind) >= kCutKinds)
             fail("an entry's full model, class or kind is out of range");
-        const auto n = static_cast<std::size_t>(db.full_models[e.full_model].points.cols());
-        for (std::size_t i = 0; i < e.points.size(); ++i)
-            if (e.points[i] >= n || (i > 0 && e.points[i] <= e.points[i - 1]))
-                fail("an entry's indices are not ascending columns of its full model");
+        const Eigen::Index n = db.full_models[e.full_model].points.cols();
+        if (const char* problem = mask_problem(e.points.words, e.points.count, n)) fail(std::string("an entry's ") + problem);
     }
 }
 
@@ -311,8 +319,7 @@ std::string encode_database(const ModelDatabase& db) {
         put_vector(out, e.centroid);
         put(out, mask_offset), put(out, static_cast<std::uint64_t>(e.points.size()));
         // A bit per full-model point (bit i of word i / 64): 32 times smaller than the indices.
-        std::vector<std::uint64_t> mask(mask_words(db.full_models[e.full_model].points.cols()), 0);
-        for (std::uint32_t i : e.points) mask[i / 64] |= std::uint64_t{1} << (i % 64);
+        const std::vector<std::uint64_t>& mask = e.points.words;
         mask_offset += mask.size();
         sections[kMasks].append(reinterpret_cast<const char*>(mask.data()), mask.size() * sizeof(std::uint64_t));
     }
@@ -483,17 +490,10 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
         const std::size_t words = mask_words(n);
         if (offset > word_total || words > word_total - offset) entries.fail("a point mask lies outside the masks");
         if (count > static_cast<std::uint64_t>(n)) entries.fail("more points than its full model");
-        e.points.reserve(count);
-        for (std::size_t w = 0; w < words; ++w) {
-            std::uint64_t bits;
-            std::memcpy(&bits, masks.data() + (offset + w) * sizeof bits, sizeof bits);
-            for (; bits != 0; bits &= bits - 1) {
-                const std::size_t i = w * 64 + static_cast<std::size_t>(std::countr_zero(bits));
-                if (i >= static_cast<std::size_t>(n)) mask_reader.fail("a bit past its full model's points");
-                e.points.push_back(static_cast<std::uint32_t>(i));
-            }
-        }
-        if (e.points.size() != count) mask_reader.fail("a mask does not hold its entry's point count");
+        e.points.words.resize(words);
+        if (words > 0) std::memcpy(e.points.words.data(), masks.data() + offset * sizeof(std::uint64_t), words * sizeof(std::uint64_t));
+        e.points.count = count;
+        if (const char* problem = mask_problem(e.points.words, e.points.count, n)) mask_reader.fail(std::string("an entry's ") + problem);
     });
 
     // The rows are copied out, so the image need not be aligned here.

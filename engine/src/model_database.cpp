@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -123,7 +124,7 @@ ViewModels view_models(const ModelView& view, const std::vector<std::string>& cl
         entry.cut_m = cut.cut_m;
         entry.remaining_extent_m = cut.remaining_extent_m;
         entry.centroid = mean_of(full.points, cut.points);
-        entry.points = std::move(cut.points);
+        entry.points = PointMask::of(cut.points, static_cast<std::size_t>(full.points.cols()));
         out.entries.push_back(std::move(entry));
         out.vfh.push_back(*vfh);
     }
@@ -140,9 +141,30 @@ void validate(const DatabaseConfig& config) {
 
 }  // namespace
 
+PointMask PointMask::of(const Indices& columns, std::size_t total) {
+    PointMask mask;
+    mask.words.assign((total + 63) / 64, 0);
+    for (std::size_t i = 0; i < columns.size(); ++i) {
+        if (columns[i] >= total || (i > 0 && columns[i] <= columns[i - 1]))
+            throw std::invalid_argument("PointMask: the columns are not ascending below " + std::to_string(total));
+        mask.words[columns[i] / 64] |= std::uint64_t{1} << (columns[i] % 64);
+    }
+    mask.count = columns.size();
+    return mask;
+}
+
+Indices PointMask::indices() const {
+    Indices columns;
+    columns.reserve(count);
+    for (std::size_t w = 0; w < words.size(); ++w)
+        for (std::uint64_t bits = words[w]; bits != 0; bits &= bits - 1)
+            columns.push_back(static_cast<std::uint32_t>(w * 64 + static_cast<std::size_t>(std::countr_zero(bits))));
+    return columns;
+}
+
 Points ModelDatabase::entry_points(std::size_t entry) const {
     const ModelEntry& e = entries.at(entry);
-    return select_points(full_models.at(e.full_model).points, e.points);
+    return select_points(full_models.at(e.full_model).points, e.points.indices());
 }
 
 std::size_t ModelDatabase::count(std::uint32_t class_id, CutKind kind) const {

@@ -189,7 +189,7 @@ TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhPerEntry) {
         EXPECT_LT((e.centroid.cast<double>() - points.cast<double>().rowwise().mean()).norm(), 1e-6);
         // The stored VFH is the kernel's, from normals among the entry's own points.
         const SurfaceNormals normals =
-            estimate_cluster_normals(full.points, e.points, {0, config.features.normal_radius_m, full.viewpoint});
+            estimate_cluster_normals(full.points, e.points.indices(), {0, config.features.normal_radius_m, full.viewpoint});
         VfhParams params;
         params.viewpoint = full.viewpoint;
         const VfhHistogram expected = compute_vfh(points, normals.normals, params);
@@ -215,6 +215,21 @@ TEST(ModelDatabase, SameForOneAndTwoThreads) {
     for (std::size_t f = 0; f < one.full_models.size(); ++f)
         EXPECT_EQ(one.full_models[f].points, two.full_models[f].points);
     EXPECT_EQ(std::memcmp(one.vfh.data(), two.vfh.data(), one.vfh.rows() * one.vfh.stride() * sizeof(float)), 0);
+}
+
+TEST(PointMask, HoldsAscendingColumnsAsBits) {
+    const Indices columns{0, 5, 63, 64, 129};
+    const PointMask mask = PointMask::of(columns, 130);
+    ASSERT_EQ(mask.words.size(), 3u);
+    EXPECT_EQ(mask.words[0], (std::uint64_t{1} << 0) | (std::uint64_t{1} << 5) | (std::uint64_t{1} << 63));
+    EXPECT_EQ(mask.words[1], std::uint64_t{1});
+    EXPECT_EQ(mask.words[2], std::uint64_t{1} << 1);
+    EXPECT_EQ(mask.size(), columns.size());
+    EXPECT_EQ(mask.indices(), columns);
+    EXPECT_TRUE(PointMask::of({}, 0).words.empty());
+    EXPECT_THROW(PointMask::of({3, 2}, 10), std::invalid_argument);
+    EXPECT_THROW(PointMask::of({2, 2}, 10), std::invalid_argument);
+    EXPECT_THROW(PointMask::of({10}, 10), std::invalid_argument);
 }
 
 TEST(ModelDatabase, RefusesBadViewsAndParameters) {

@@ -46,7 +46,8 @@ std::uint64_t fnv1a_64(std::span<const std::byte> bytes);
 
 /// The checksum of a section: FNV-1a's step applied to whole 8-byte words in four interleaved
 /// lanes (word i in lane i mod 4), then the lanes and the last bytes folded together by
-/// fnv1a_64. Every change of a single word changes it; it reads several GB/s.
+/// fnv1a_64 with the length. Any change of one word changes its lane (the step is a bijection);
+/// it reads several GB/s where byte-wise FNV-1a reads one.
 std::uint64_t section_checksum(std::span<const std::byte> bytes);
 
 /// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and

@@ -102,6 +102,22 @@ struct FullModel {
     std::optional<Eigen::Isometry3f> object_pose = std::nullopt;  ///< ModelView::object_pose
 };
 
+/// Which columns of a full model's points an entry keeps: bit i % 64 of word i / 64 for column
+/// i, one word per 64 columns. Kept as bits, as the file stores them, so loading a database
+/// copies them rather than expanding them (a library database's entries hold 60 million points).
+struct PointMask {
+    std::vector<std::uint64_t> words;
+    std::size_t count = 0;  ///< bits set
+
+    /// The mask of ascending columns of a full model of `total` points. Throws
+    /// std::invalid_argument for a column that is not ascending or not below `total`.
+    static PointMask of(const Indices& columns, std::size_t total);
+    /// The columns, ascending.
+    Indices indices() const;
+    std::size_t size() const noexcept { return count; }
+    bool operator==(const PointMask&) const = default;
+};
+
 /// One searchable model: a full model (kind full, every point) or one of its cuts.
 struct ModelEntry {
     std::uint32_t class_id = 0;
@@ -109,7 +125,7 @@ struct ModelEntry {
     CutKind kind = CutKind::full;
     float cut_m = 0;                 ///< 0 for a full model
     float remaining_extent_m = 0;    ///< 0 for a full model
-    Indices points;                  ///< columns of the full model's points, ascending
+    PointMask points;                ///< columns of the full model's points
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< mean of those points
 };
 
