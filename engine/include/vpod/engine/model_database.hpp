@@ -50,8 +50,15 @@ struct PartialCut {
     CutKind kind = CutKind::bottom;
     float cut_m = 0;                 ///< how far the plane moved in: k x step_m
     float remaining_extent_m = 0;    ///< measured extent of the kept points on the cut axis
+    /// The plane's place on the cut axis: the kept points are those with cut_coordinate >= plane.
+    float plane = 0;
     Indices points;                  ///< kept columns of the view's points, ascending
 };
+
+/// Where `point` lies on the axis of a cut of `kind` (bottom, left or right), the axis
+/// pointing into the object, so that a cut removes the smallest values first: z for bottom,
+/// -left . p for left, left . p for right (`left` from left_axis). Not for CutKind::full.
+float cut_coordinate(CutKind kind, const Eigen::Vector3f& left, const Eigen::Vector3f& point);
 
 /// The horizontal unit vector to the left of a sensor at `viewpoint` looking at `points`
 /// (z x d). Throws std::invalid_argument when the points have no finite column, or the
@@ -95,6 +102,22 @@ struct FullModel {
     std::optional<Eigen::Isometry3f> object_pose = std::nullopt;  ///< ModelView::object_pose
 };
 
+/// Which columns of a full model's points an entry keeps: bit i % 64 of word i / 64 for column
+/// i, one word per 64 columns. Kept as bits, as the file stores them, so loading a database
+/// copies them rather than expanding them (a library database's entries hold 60 million points).
+struct PointMask {
+    std::vector<std::uint64_t> words;
+    std::size_t count = 0;  ///< bits set
+
+    /// The mask of ascending columns of a full model of `total` points. Throws
+    /// std::invalid_argument for a column that is not ascending or not below `total`.
+    static PointMask of(const Indices& columns, std::size_t total);
+    /// The columns, ascending.
+    Indices indices() const;
+    std::size_t size() const noexcept { return count; }
+    bool operator==(const PointMask&) const = default;
+};
+
 /// One searchable model: a full model (kind full, every point) or one of its cuts.
 struct ModelEntry {
     std::uint32_t class_id = 0;
@@ -102,7 +125,7 @@ struct ModelEntry {
     CutKind kind = CutKind::full;
     float cut_m = 0;                 ///< 0 for a full model
     float remaining_extent_m = 0;    ///< 0 for a full model
-    Indices points;                  ///< columns of the full model's points, ascending
+    PointMask points;                ///< columns of the full model's points
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< mean of those points
 };
 
@@ -114,6 +137,10 @@ struct ModelDatabase {
     std::vector<ModelEntry> entries;
     HistogramMatrix vfh{kVfhBins};
     DatabaseConfig config;             ///< what it was built with
+    /// The sensor the views were acquired with, as JSON text that the engine keeps but never
+    /// reads (the scanner's sensor_to_json and a profile name; `vpod db build` writes the JSON
+    /// string "unknown" when it does not know). Shown by `vpod db info`.
+    std::string acquisition_sensor;
 
     /// The entry's points as a 3 x N matrix (a copy).
     Points entry_points(std::size_t entry) const;
