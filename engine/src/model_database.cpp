@@ -38,6 +38,7 @@ struct ViewModels {
     std::vector<ModelEntry> entries;
     std::vector<VfhHistogram> vfh;
     std::string error;
+    bool too_sparse = false;  ///< error says why; the view is skipped, not fatal
 };
 
 /// The normals of a cut's points (entry i for cut.points[i]), from the neighbours among the
@@ -85,9 +86,12 @@ ViewModels view_models(const ModelView& view, const std::vector<std::string>& cl
     full.viewpoint = view.viewpoint;
     full.object_pose = view.object_pose;
     full.points = model_points(view.points, config.features);
-    if (static_cast<std::size_t>(full.points.cols()) < config.features.min_points)
-        throw std::invalid_argument(what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +
-                                    std::to_string(config.features.min_points));
+    if (static_cast<std::size_t>(full.points.cols()) < config.features.min_points) {
+        out.too_sparse = true;
+        out.error = what + ": " + std::to_string(full.points.cols()) + " points, fewer than " +
+                    std::to_string(config.features.min_points);
+        return out;
+    }
     if (static_cast<std::size_t>(full.points.cols()) > kMaxCount) throw std::invalid_argument(what + ": too many points");
     std::vector<PartialCut> cuts;
     Eigen::Vector3f left;
@@ -113,9 +117,12 @@ ViewModels view_models(const ModelView& view, const std::vector<std::string>& cl
             vfh = describe_points(full.points, cut.points, cut_normals(full.points, cut, left, full_normals, normal_params),
                                   full.viewpoint, config.features);
         if (!vfh) {
-            if (cut.kind == CutKind::full)
-                throw std::invalid_argument(what + ": fewer than " + std::to_string(config.features.min_points) +
-                                            " points with a normal (normal_radius_m too small?)");
+            if (cut.kind == CutKind::full) {
+                out.too_sparse = true;
+                out.error = what + ": fewer than " + std::to_string(config.features.min_points) +
+                            " points with a normal (normal_radius_m too small?)";
+                return out;
+            }
             continue;
         }
         ModelEntry entry;
@@ -189,6 +196,7 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
     // same result for any thread count, so the database does too. The first failing view (in
     // view order, not the first to fail in time) names the error.
     std::vector<ViewModels> built(views.size());
+    std::string sparse_error;  // the first skipped view's reason
     tbb::parallel_for(std::size_t{0}, views.size(), [&](std::size_t v) {
         try {
             built[v] = view_models(views[v], database.classes, config);
@@ -197,6 +205,11 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
         }
     });
     for (ViewModels& view : built) {
+        if (view.too_sparse) {
+            database.skipped_views.push_back(view.full.name);
+            sparse_error = sparse_error.empty() ? view.error : sparse_error;
+            continue;
+        }
         if (!view.error.empty()) throw std::invalid_argument(view.error);
         if (view.entries.size() > kMaxCount - database.entries.size())
             throw std::invalid_argument("build_model_database: too many entries");
@@ -209,6 +222,11 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
         database.full_models.push_back(std::move(view.full));
         view = ViewModels{};
     }
+    for (std::uint32_t c = 0; c < database.classes.size(); ++c)
+        if (std::none_of(database.full_models.begin(), database.full_models.end(),
+                         [&](const FullModel& full) { return full.class_id == c; }))
+            throw std::invalid_argument("build_model_database: every view of class '" + database.classes[c] +
+                                        "' is too sparse for the feature recipe (" + sparse_error + ")");
     return database;
 }
 

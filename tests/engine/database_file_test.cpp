@@ -410,6 +410,8 @@ TEST_F(DbCommand, DefaultBuildsTheChosenLibraryObjectsAndRecordsItsSensor) {
     write_object("box_chair", "chair", {0.45f, 0.45f, 0.9f}, 1);
     EXPECT_EQ(run("db build --models " + (dir_ / "models").string() + " --types stool --out " + db, &out, &err), 1);
     EXPECT_NE(err.find("choose the objects of --default"), std::string::npos) << err;
+    EXPECT_EQ(run("db build --models " + (dir_ / "models").string() + " --sensor kinect --out " + db, &out, &err), 1);
+    EXPECT_NE(err.find("acquisition sensor of --default"), std::string::npos) << err;
     EXPECT_FALSE(std::filesystem::exists(db));
 
     ASSERT_EQ(run("db build --default --types stool --seed 3 --out " + db, &out, &err), 0) << err;
@@ -422,8 +424,22 @@ TEST_F(DbCommand, DefaultBuildsTheChosenLibraryObjectsAndRecordsItsSensor) {
     const nlohmann::json sensor = nlohmann::json::parse(out)["sensor"];
     EXPECT_EQ(sensor["sensor"]["tilt_min_deg"], -85) << sensor;  // vpod acquire's sensor
     EXPECT_EQ(sensor["sensor"]["seed"], 3) << sensor;
+    EXPECT_EQ(sensor["profile"], "ptu-hokuyo") << sensor;
     ASSERT_EQ(run("db info " + db, &out, &err), 0) << err;
-    EXPECT_NE(out.find("sensor: {\"sensor\":{"), std::string::npos) << out;
+    EXPECT_NE(out.find("sensor: {\"profile\":\"ptu-hokuyo\",\"sensor\":{"), std::string::npos) << out;
+
+    // Another profile and height acquire other views, and the database says which.
+    const std::string sparse = (dir_ / "sparse.vpod").string();
+    ASSERT_EQ(run("db build --default --types stool --sensor sparse-360 --sensor-height 1.1 --out " + sparse, &out, &err), 0)
+        << err;
+    // 1 deg steps leave too few points on a stool far away: those views are skipped and named.
+    EXPECT_NE(err.find("too sparse for the feature recipe: stool_d"), std::string::npos) << err;
+    ASSERT_EQ(run("db info --json " + sparse, &out, &err), 0) << err;
+    const nlohmann::json sparse_sensor = nlohmann::json::parse(out)["sensor"];
+    EXPECT_EQ(sparse_sensor["profile"], "sparse-360") << sparse_sensor;
+    EXPECT_EQ(sparse_sensor["sensor"]["projection"], "spherical") << sparse_sensor;
+    EXPECT_FLOAT_EQ(sparse_sensor["sensor"]["position"][2].get<float>(), 1.1f) << sparse_sensor;
+    EXPECT_NE(load_database(sparse).full_models[0].points.cols(), built.full_models[0].points.cols());
 }
 
 TEST_F(DbCommand, DetectWritesOneEntryPerKeptClusterWithTheDocumentedFields) {

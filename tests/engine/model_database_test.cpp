@@ -238,7 +238,18 @@ TEST(ModelDatabase, RefusesBadViewsAndParameters) {
     EXPECT_THROW(build_model_database(views), std::invalid_argument);
     views = two_class_views();
     views[0].points = box_surface({0, 0, 0}, {0.02f, 0.02f, 0.02f});  // a handful of points
-    EXPECT_THROW(build_model_database(views), std::invalid_argument);
+    const ModelDatabase skipped = build_model_database(views);
+    EXPECT_EQ(skipped.skipped_views, std::vector<std::string>{views[0].name});
+    EXPECT_EQ(skipped.full_models.size(), views.size() - 1);
+    for (ModelView& view : views)
+        if (view.object_class == views[0].object_class) view.points = views[0].points;
+    try {
+        build_model_database(views);
+        ADD_FAILURE() << "a class with no view left was accepted";
+    } catch (const std::invalid_argument& error) {
+        EXPECT_NE(std::string(error.what()).find("every view of class '" + views[0].object_class + "' is too sparse"),
+                  std::string::npos) << error.what();
+    }
     DatabaseConfig bad;
     bad.features.normal_radius_m = 0;
     EXPECT_THROW(build_model_database(two_class_views(), bad), std::invalid_argument);

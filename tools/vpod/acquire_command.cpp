@@ -126,6 +126,7 @@ void run_acquire(const AcquireOptions& options) {
                                      {"class", scanner::class_name(object.object_class)},
                                      {"source", scanner::object_spec_json(object)},
                                      {"sensor", scanner::sensor_to_json(config.sensor)},
+                                     {"profile", chosen_profile(options.sensor)},
                                      {"frame", "world: z up, floor z = 0, sensor at sensor.position facing +x "
                                                "(a camera pitched by each scan's pitch_deg); "
                                                "object at distance_m along the heading, rotation 0 = its front faces the sensor"},

@@ -8,6 +8,7 @@
 #include "detector_options.hpp"
 #include "option_checks.hpp"
 #include "output_paths.hpp"
+#include "sensor_options.hpp"
 
 #include "vpod/engine/database_file.hpp"
 #include "vpod/engine/model_database.hpp"
@@ -43,8 +44,7 @@ struct DbBuildOptions {
     bool reference = false;         ///< the paper's two objects instead of the library
     std::string objects;            ///< another folder of object specs; "" for the shipped one
     std::vector<std::string> types;  ///< spec names to keep; empty keeps all
-    scanner::SensorModel sensor = scanner::AcquireConfig{}.sensor;
-    std::string sensor_profile;     ///< the profile the sensor came from; "" when none
+    SensorChoice sensor;            ///< --default's acquisition sensor; none: ptu-hokuyo
     std::uint64_t seed = 1;
     DatabaseConfig config;
     float leaf_m = 0.01f;
@@ -236,6 +236,9 @@ void run_build(DbBuildOptions options) {
         throw CLI::ValidationError("db build", "give exactly one of --models DIR and --default");
     if (!options.use_default && (options.reference || !options.objects.empty() || !options.types.empty()))
         throw CLI::ValidationError("db build", "--reference, --objects and --types choose the objects of --default");
+    if (!options.use_default && options.sensor.chosen())
+        throw CLI::ValidationError("db build", "--sensor and --sensor-height choose the acquisition sensor of --default; "
+                                               "a --models folder was acquired with its own");
     options.config.features.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
                                                    : std::nullopt;
     const std::filesystem::path models = options.models;
@@ -250,11 +253,13 @@ void run_build(DbBuildOptions options) {
         for (const ObjectSpec& spec : specs) inputs.push_back({"--objects", spec.file});
     }
     check_output_paths(inputs, {{"--out", options.out}});
-    options.sensor.seed = options.seed;
     AcquiredViews acquired;
     if (options.use_default) {
-        acquired.views = default_views(specs, options.sensor);
-        acquired.sensor = sensor_record(scanner::sensor_to_json(options.sensor), options.sensor_profile);
+        scanner::SensorModel base;
+        base.seed = options.seed;
+        const scanner::SensorModel sensor = scanner::acquisition_sensor(chosen_sensor(options.sensor, base));
+        acquired.views = default_views(specs, sensor);
+        acquired.sensor = sensor_record(scanner::sensor_to_json(sensor), chosen_profile(options.sensor));
     } else {
         acquired = views_from_folder(options.models);
     }
@@ -274,6 +279,12 @@ void run_build(DbBuildOptions options) {
     std::printf("wrote %s: %s, %.1f MB (%s %.1f s, features %.1f s, write %.1f s)\n", options.out.c_str(),
                 summary(db).c_str(), static_cast<double>(bytes.size()) / 1e6, options.use_default ? "acquire" : "read",
                 seconds(start, read), seconds(read, built), seconds(built, done));
+    if (!db.skipped_views.empty()) {
+        std::string names;
+        for (const std::string& name : db.skipped_views) names += (names.empty() ? "" : ", ") + name;
+        std::fprintf(stderr, "db build: skipped %zu of %zu views, too sparse for the feature recipe: %s\n",
+                     db.skipped_views.size(), acquired.views.size(), names.c_str());
+    }
 }
 
 /// The recorded sensor as JSON: the text parsed, or the text itself as a string when it is not
@@ -359,6 +370,7 @@ void add_db_command(CLI::App& app) {
         ->delimiter(',');
     b->add_option("--seed", build->seed, "Scanner seed for --default (as vpod acquire --seed)")
         ->capture_default_str()->check(whole_number<std::uint64_t>());
+    add_sensor_options(*b, build->sensor);
     b->add_option("--out", build->out, "Database file to write")->required();
     b->add_option("--step", build->config.partial.step_m, "Cut step s in metres")->capture_default_str()
         ->check(CLI::PositiveNumber)->check(kFinite);

@@ -58,6 +58,11 @@ void add_sensor_options(CLI::App& command, SensorChoice& choice) {
         ->check(CLI::Range(kMinSensorHeight, kMaxSensorHeight));
 }
 
+std::string chosen_profile(const SensorChoice& choice) {
+    if (choice.sensor.empty()) return "ptu-hokuyo";
+    return scanner::find_sensor_profile(choice.sensor) != nullptr ? choice.sensor : std::string();
+}
+
 scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::SensorModel& base) {
     scanner::SensorModel sensor = base;
     if (!choice.sensor.empty()) {

@@ -38,6 +38,11 @@ void add_sensor_options(CLI::App& command, SensorChoice& choice);
 /// std::invalid_argument naming the sensor file for a bad file (exit status 2).
 scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::SensorModel& base);
 
+/// The profile of the sensor chosen where the base sensor is the default laser (acquire, db
+/// build): the one --sensor names, ptu-hokuyo without --sensor, "" for a sensor file. A database
+/// records it beside its acquisition sensor.
+std::string chosen_profile(const SensorChoice& choice);
+
 /// The choice as a run records it (null when nothing is chosen): {"sensor": the chosen model's
 /// keys, pose aside (null with only --sensor-height: the scene's), "height_m": the height}.
 nlohmann::json sensor_choice_json(const SensorChoice& choice);

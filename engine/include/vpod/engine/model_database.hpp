@@ -141,6 +141,10 @@ struct ModelDatabase {
     /// reads (the scanner's sensor_to_json and a profile name; `vpod db build` writes the JSON
     /// string "unknown" when it does not know). Shown by `vpod db info`.
     std::string acquisition_sensor;
+    /// Names of the views build_model_database skipped as too sparse for the feature recipe, in
+    /// view order (a sparse sensor's far views of a small object). What the build reports; the
+    /// .vpod file does not keep it.
+    std::vector<std::string> skipped_views;
 
     /// The entry's points as a 3 x N matrix (a copy).
     Points entry_points(std::size_t entry) const;
@@ -149,10 +153,10 @@ struct ModelDatabase {
 };
 
 /// Builds the database from full-model views, in order. Deterministic for any thread count.
-/// Throws std::invalid_argument for an empty class, a view with fewer than
-/// config.features.min_points points (or points with a normal) after downsampling, bad
-/// parameters (as partial_models, validate_feature_recipe), or more than 2^32 - 1 points or
-/// entries.
+/// A view with fewer than config.features.min_points points (or points with a normal) after
+/// downsampling is skipped and named in skipped_views. Throws std::invalid_argument for a view
+/// without a class, a class all of whose views are skipped, bad parameters (as partial_models,
+/// validate_feature_recipe), or more than 2^32 - 1 points or entries.
 ModelDatabase build_model_database(std::span<const ModelView> views, const DatabaseConfig& config = {});
 
 }  // namespace vpod
