@@ -4,6 +4,8 @@ include(GoogleTest)
 file(GLOB vpod_test_sources CONFIGURE_DEPENDS io/*.cpp kernels/*.cpp engine/*.cpp scanner/*.cpp tools/*.cpp)
 add_executable(vpod_tests ${vpod_test_sources})
 vpod_target_defaults(vpod_tests)
+# The headers nearly every test includes, parsed once (tools/CMakeLists.txt says why).
+target_precompile_headers(vpod_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>)
 target_link_libraries(vpod_tests PRIVATE vpod::engine vpod::scanner vpod_cli_support liblzf::liblzf nlohmann_json::nlohmann_json
   GTest::gtest_main)
 # Internal pieces with a test of their own (the LZF decoder against liblzf).
