@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# The robustness benchmark: the default model database evaluated on the 30 office scenes scanned
+# by each sensor profile and height, one `vpod eval` per setting, gathered into one table
+# (robustness.md and robustness.csv in OUT_DIR). The database is acquired once, with the default
+# sensor, so each row shows what a sensor unlike the database's costs. A benchmark, not a test:
+# about a minute per setting on 2 cores.
+# Usage: tools/robustness-eval.sh [BUILD_DIR] [OUT_DIR] [SCENES_DIR] [THREADS]
+#   (defaults: build, BUILD_DIR/robustness, data/office30, 0 = all cores)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-"$root/build"}
+out=${2:-"$build/robustness"}
+scenes=${3:-"$root/data/office30"}
+threads=${4:-0}
+vpod="$build/tools/vpod"
+[ -x "$vpod" ] || bash "$root/tools/build.sh" "$build" -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF
+mkdir -p "$out"
+
+db=$(bash "$root/tools/default-db.sh" "$vpod" "$out")
+
+# name, profile, sensor height in metres (empty: the profile's own)
+settings=(
+  "ptu-hokuyo-1.50 ptu-hokuyo 1.5"
+  "ptu-hokuyo-1.27 ptu-hokuyo 1.27"
+  "ptu-hokuyo-1.00 ptu-hokuyo 1.0"
+  "sparse-360 sparse-360 "
+  "kinect kinect "
+)
+for setting in "${settings[@]}"; do
+  read -r name profile height <<< "$setting"
+  echo "== $name" >&2
+  "$vpod" eval --scenes "$scenes" --db "$db" --out "$out/$name" --threads "$threads" --overwrite \
+    --sensor "$profile" ${height:+--sensor-height "$height"} > "$out/$name.log"
+done
+
+python3 - "$out" "$db" "$scenes" "${settings[@]}" <<'PY'
+import csv, json, sys
+out, db, scenes, settings = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
+rows = []
+for setting in settings:
+    name = setting.split()[0]
+    summary = json.load(open(f"{out}/{name}/summary.json"))
+    rows.append((name, summary))
+
+def percent(rate):
+    return "n/a" if rate is None else f"{100 * rate:.1f} %"
+
+header = ["setting", "objects found (two-way)", "objects found (one-way)", "false furniture per scan (two-way)",
+          "chairs found", "tables found", "seen / total", "cluster TPR two-way", "FPR there"]
+table = []
+for name, s in rows:
+    two, one = s["objects"]["vpod_two_way"], s["objects"]["vpod"]
+    m = s["methods"]["vpod_two_way"]
+    per_scan = two["false_furniture_per_scan"]
+    table.append([name,
+                  f'{two["found"]} ({percent(two["recall"])})',
+                  f'{one["found"]} ({percent(one["recall"])})',
+                  "n/a" if per_scan is None else f'{per_scan:.2f} ({two["false_furniture"]})',
+                  f'{two["by_class"]["chair"]["found"]} / {two["by_class"]["chair"]["seen"]}',
+                  f'{two["by_class"]["table"]["found"]} / {two["by_class"]["table"]["seen"]}',
+                  f'{two["seen"]} / {two["total"]}',
+                  percent(m["best_tpr"]), percent(m["fpr_at_best_tpr"])])
+with open(f"{out}/robustness.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(header)
+    w.writerows(table)
+lines = [f"Database `{db}`, scenes `{scenes}`.", "",
+         "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+lines += ["| " + " | ".join(r) + " |" for r in table]
+open(f"{out}/robustness.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY
