@@ -1,7 +1,8 @@
 #pragma once
 // The end-to-end benchmarks' input, shared so that vpod's detector, the PCL pipeline peer and the
-// scaling study all run on the same bytes: the default database (data/reference's chair and
-// table, 7 x 16 views each, scanner seed 1: what `vpod db build --default` builds) and one
+// scaling study all run on the same bytes: the paper's reference database (data/reference's chair
+// and table, 7 x 16 views each, scanner seed 1: what `vpod db build --default --reference`
+// builds; VPOD_BENCH_DATABASE names another, such as the library default) and one
 // office scene of data/office30 scanned by the synthetic laser. Building the database acquires
 // 224 scans and takes tens of seconds, so callers build it once per program.
 
@@ -23,7 +24,7 @@ namespace vpod::bench {
 
 inline const std::filesystem::path kDataDir = VPOD_DATA_DIR;
 
-/// `vpod db build --default`'s views: data/reference's chair and table, scanner seed 1.
+/// `vpod db build --default --reference`'s views: data/reference's chair and table, scanner seed 1.
 inline std::vector<ModelView> default_model_views() {
     std::vector<ModelView> views;
     for (const char* name : {"chair", "table"}) {

@@ -489,10 +489,11 @@ std::string report_md(const Outcome& outcome, const RunConfig& run) {
     r << "\n## Where ours differ, and why\n\n";
     if (vpod1.best_tpr + 0.05 < best || vpod2.best_tpr + 0.05 < best)
         r << "- **VPOD stays far below the dashed line.** A candidate is verified only when the mapped full model "
-             "explains the scan (the one-way and two-way scores and the evidence count): furniture of a type the "
-             "database does not hold rarely is, so VPOD keeps its low FPR and loses recall. (data/office30's chairs "
-             "and tables are all of other types than the default database's reference chair and table, "
-             "data/reference; the paper's scenes held its modelled chair and table among other types.)\n";
+             "explains the scan (the one-way and two-way scores and the evidence count): furniture of a type or "
+             "proportions the database does not hold rarely is, so VPOD keeps its low FPR and loses recall. "
+             "(data/office30's chairs and tables take random parameters of the builtin types: the library database "
+             "holds each type once, at its default proportions, and the reference database, data/reference, none "
+             "of them; the paper's scenes held its modelled chair and table among other types.)\n";
     if (vpod1.fpr_at_best_tpr == 0 && vpod1.best_tpr > 0)
         r << "- VPOD's curves run up the TPR axis of panel (c): no non-furniture cluster is verified at any "
              "threshold.\n";
