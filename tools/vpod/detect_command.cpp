@@ -163,7 +163,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
         throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
     }
     const std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
-    std::printf("%-7s %6s  %-24s %5s  %-6s %-24s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
+    std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
                 "model (cut)", "score", "2-way", "vfh", "xy err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
     int true_positives = 0, false_positives = 0, wrong_class = 0;
@@ -211,7 +211,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::missed:
             case ClusterOutcome::true_negative: break;
         }
-        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-24s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
+        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, vfh, error,
                     std::string(cluster_outcome_text(outcome)).c_str());
     }
