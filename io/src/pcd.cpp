@@ -308,14 +308,17 @@ CloudFile parse_pcd(std::span<const std::byte> bytes, const std::filesystem::pat
     PointCloud& cloud = result.cloud;
     const auto n = static_cast<std::size_t>(header.points);
     allocate_channels(cloud, header.fields, targets, n);
-    std::vector<FieldSource> sources;
-    std::size_t offset = 0;
-    for (const FieldInfo& field : header.fields) {
-        const std::size_t field_bytes = std::size_t{field.size} * field.count;
-        sources.push_back(field_major ? FieldSource{rows + n * offset, field_bytes} : FieldSource{rows + offset, point_step});
-        offset += field_bytes;
+    // No points, no rows: `rows` may be null, and offsetting null is undefined.
+    if (n > 0) {
+        std::vector<FieldSource> sources;
+        std::size_t offset = 0;
+        for (const FieldInfo& field : header.fields) {
+            const std::size_t field_bytes = std::size_t{field.size} * field.count;
+            sources.push_back(field_major ? FieldSource{rows + n * offset, field_bytes} : FieldSource{rows + offset, point_step});
+            offset += field_bytes;
+        }
+        decode_fields(cloud, header.fields, targets, sources, false, file);
     }
-    decode_fields(cloud, header.fields, targets, sources, false, file);
     check_coordinates(cloud, file);
     cloud.width = static_cast<std::uint32_t>(header.width);
     cloud.height = static_cast<std::uint32_t>(header.height);
@@ -362,7 +365,8 @@ std::string encode_pcd(const PointCloud& cloud, CloudFormat format) {
     std::vector<std::byte> raw(n * point_step);
     const bool field_major = format == CloudFormat::PcdCompressed;
     std::size_t offset = 0;
-    for (std::size_t f = 0; f < fields.size(); ++f) {
+    // No points, no bytes: raw.data() may be null, and offsetting null is undefined.
+    for (std::size_t f = 0; f < fields.size() && n > 0; ++f) {
         const std::size_t field_bytes = std::size_t{fields[f].size} * fields[f].count;
         if (field_major) encode_field(cloud, fields[f], targets[f], raw.data() + n * offset, field_bytes);
         else encode_field(cloud, fields[f], targets[f], raw.data() + offset, point_step);

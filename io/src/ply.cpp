@@ -514,7 +514,9 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
     for (const OutputProperty& property : properties) row_size += property.size;
     std::vector<std::byte> rows(n * row_size);
     std::size_t offset = 0;
+    // No points, no bytes: rows.data() may be null, and offsetting null is undefined.
     for (const OutputProperty& property : properties) {
+        if (n == 0) break;
         if (property.target.channel == Channel::Rgba) {
             for (std::size_t i = 0; i < n; ++i)
                 rows[i * row_size + offset] = static_cast<std::byte>(cloud.rgba[i] >> property.colour_shift);

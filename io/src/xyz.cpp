@@ -237,7 +237,8 @@ CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::pat
     const std::size_t stride = columns.size() * kValueSize;
     std::vector<FieldInfo> decoded = result.fields;
     std::vector<FieldSource> sources;
-    for (std::size_t c = 0; c < columns.size(); ++c) {
+    // No points, no rows: rows.data() may be null, and offsetting null is undefined.
+    for (std::size_t c = 0; c < columns.size() && point_count > 0; ++c) {
         const Channel channel = columns[c].target.channel;
         if (channel != Channel::X && channel != Channel::Y && channel != Channel::Z) {
             sources.push_back({rows.data() + c * kValueSize, stride});
