@@ -361,6 +361,7 @@ struct Sweep {
     RTCScene scene;
     const std::vector<std::uint32_t>& labels;
     const SensorModel& sensor;
+    std::size_t columns;          // rays per scan line
     std::vector<Angle> azimuths;  // lasers: nominal azimuth per column
     std::vector<float> image_y;   // pinhole: image-plane y (left) per column, at unit focal length
     Angle yaw, pitch;
@@ -441,7 +442,7 @@ void intersect(RTCScene scene, RTCIntersectContext& coherent,
 std::size_t scan_line(const Sweep& sweep, std::size_t line, float* points,
                       std::uint32_t* labels) {
     const SensorModel& s = sweep.sensor;
-    const std::size_t columns = grid_of(s).azimuths;
+    const std::size_t columns = sweep.columns;
     const Line nominal = line_of(s, line);
     const Eigen::Vector3f origin = s.position;
 
@@ -544,6 +545,7 @@ Scan scan(const ScanWorld& world, const SensorModel& sensor) {
     Sweep sweep{impl.scene,
                 impl.labels,
                 sensor,
+                grid.azimuths,
                 {},
                 {},
                 angle(sensor.yaw_deg),

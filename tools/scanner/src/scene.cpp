@@ -156,11 +156,11 @@ SensorModel parse_sensor(const Checker& check, const json& value, const std::str
     SensorModel sensor;
     if (value.contains("profile")) {
         const std::string name = check.string(value["profile"], pointer + "/profile");
-        const SensorProfile* profile = find_sensor_profile(name);
-        if (profile == nullptr)
-            check.fail(pointer + "/profile",
-                       "unknown sensor profile '" + name + "' (one of: " + sensor_profile_names() + ")");
-        sensor = profile->sensor;
+        try {
+            sensor = sensor_profile(name);
+        } catch (const std::invalid_argument& error) {
+            check.fail(pointer + "/profile", error.what());
+        }
     }
     if (value.contains("projection")) {
         const std::optional<Projection> projection =
