@@ -102,10 +102,8 @@ void run_acquire(const AcquireOptions& options) {
     std::filesystem::path file;
     const scanner::SceneObject object = object_from_options(options, file);
     const TriangleMesh mesh = scanner::object_mesh(object, file, "");
-    scanner::SensorModel base;
-    base.seed = options.seed;
     scanner::AcquireConfig config;
-    config.sensor = scanner::acquisition_sensor(chosen_sensor(options.sensor, base));
+    config.sensor = chosen_acquisition_sensor(options.sensor, options.seed);
     const std::vector<scanner::AcquiredView> views = scanner::acquire(mesh, config);
 
     const std::string name = default_name(options);

@@ -255,9 +255,7 @@ void run_build(DbBuildOptions options) {
     check_output_paths(inputs, {{"--out", options.out}});
     AcquiredViews acquired;
     if (options.use_default) {
-        scanner::SensorModel base;
-        base.seed = options.seed;
-        const scanner::SensorModel sensor = scanner::acquisition_sensor(chosen_sensor(options.sensor, base));
+        const scanner::SensorModel sensor = chosen_acquisition_sensor(options.sensor, options.seed);
         acquired.views = default_views(specs, sensor);
         acquired.sensor = sensor_record(scanner::sensor_to_json(sensor), chosen_profile(options.sensor));
     } else {

@@ -2,6 +2,7 @@
 
 #include "option_checks.hpp"
 
+#include "vpod/scanner/acquire.hpp"
 #include "vpod/scanner/scene.hpp"
 #include "vpod/scanner/sensor_profiles.hpp"
 
@@ -58,8 +59,14 @@ void add_sensor_options(CLI::App& command, SensorChoice& choice) {
         ->check(CLI::Range(kMinSensorHeight, kMaxSensorHeight));
 }
 
+scanner::SensorModel chosen_acquisition_sensor(const SensorChoice& choice, std::uint64_t seed) {
+    scanner::SensorModel base;
+    base.seed = seed;
+    return scanner::acquisition_sensor(chosen_sensor(choice, base));
+}
+
 std::string chosen_profile(const SensorChoice& choice) {
-    if (choice.sensor.empty()) return "ptu-hokuyo";
+    if (choice.sensor.empty()) return std::string(scanner::sensor_profiles().front().name);
     return scanner::find_sensor_profile(choice.sensor) != nullptr ? choice.sensor : std::string();
 }
 

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -38,9 +39,13 @@ void add_sensor_options(CLI::App& command, SensorChoice& choice);
 /// std::invalid_argument naming the sensor file for a bad file (exit status 2).
 scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::SensorModel& base);
 
-/// The profile of the sensor chosen where the base sensor is the default laser (acquire, db
-/// build): the one --sensor names, ptu-hokuyo without --sensor, "" for a sensor file. A database
-/// records it beside its acquisition sensor.
+/// The sensor `vpod acquire` and `db build --default` acquire with: the choice over the default
+/// laser seeded with `seed`, adapted by scanner::acquisition_sensor.
+scanner::SensorModel chosen_acquisition_sensor(const SensorChoice& choice, std::uint64_t seed);
+
+/// The profile of chosen_acquisition_sensor: the one --sensor names, the default profile
+/// (ptu-hokuyo) without --sensor, "" for a sensor file. A database records it beside its
+/// acquisition sensor.
 std::string chosen_profile(const SensorChoice& choice);
 
 /// The choice as a run records it (null when nothing is chosen): {"sensor": the chosen model's
