@@ -366,11 +366,13 @@ std::string encode_pcd(const PointCloud& cloud, CloudFormat format) {
     const bool field_major = format == CloudFormat::PcdCompressed;
     std::size_t offset = 0;
     // No points, no bytes: raw.data() may be null, and offsetting null is undefined.
-    for (std::size_t f = 0; f < fields.size() && n > 0; ++f) {
-        const std::size_t field_bytes = std::size_t{fields[f].size} * fields[f].count;
-        if (field_major) encode_field(cloud, fields[f], targets[f], raw.data() + n * offset, field_bytes);
-        else encode_field(cloud, fields[f], targets[f], raw.data() + offset, point_step);
-        offset += field_bytes;
+    if (n > 0) {
+        for (std::size_t f = 0; f < fields.size(); ++f) {
+            const std::size_t field_bytes = std::size_t{fields[f].size} * fields[f].count;
+            if (field_major) encode_field(cloud, fields[f], targets[f], raw.data() + n * offset, field_bytes);
+            else encode_field(cloud, fields[f], targets[f], raw.data() + offset, point_step);
+            offset += field_bytes;
+        }
     }
 
     if (format == CloudFormat::PcdBinary) {

@@ -515,16 +515,17 @@ std::string encode_ply(const PointCloud& cloud, CloudFormat format) {
     std::vector<std::byte> rows(n * row_size);
     std::size_t offset = 0;
     // No points, no bytes: rows.data() may be null, and offsetting null is undefined.
-    for (const OutputProperty& property : properties) {
-        if (n == 0) break;
-        if (property.target.channel == Channel::Rgba) {
-            for (std::size_t i = 0; i < n; ++i)
-                rows[i * row_size + offset] = static_cast<std::byte>(cloud.rgba[i] >> property.colour_shift);
-        } else {
-            const FieldInfo field{std::string(property.name), property.kind, property.size, 1};
-            encode_field(cloud, field, property.target, rows.data() + offset, row_size);
+    if (n > 0) {
+        for (const OutputProperty& property : properties) {
+            if (property.target.channel == Channel::Rgba) {
+                for (std::size_t i = 0; i < n; ++i)
+                    rows[i * row_size + offset] = static_cast<std::byte>(cloud.rgba[i] >> property.colour_shift);
+            } else {
+                const FieldInfo field{std::string(property.name), property.kind, property.size, 1};
+                encode_field(cloud, field, property.target, rows.data() + offset, row_size);
+            }
+            offset += property.size;
         }
-        offset += property.size;
     }
 
     if (format != CloudFormat::PlyAscii) {

@@ -235,29 +235,31 @@ CloudFile parse_xyz(std::span<const std::byte> bytes, const std::filesystem::pat
     PointCloud& cloud = result.cloud;
     allocate_channels(cloud, result.fields, targets, point_count);
     const std::size_t stride = columns.size() * kValueSize;
-    std::vector<FieldInfo> decoded = result.fields;
-    std::vector<FieldSource> sources;
     // No points, no rows: rows.data() may be null, and offsetting null is undefined.
-    for (std::size_t c = 0; c < columns.size() && point_count > 0; ++c) {
-        const Channel channel = columns[c].target.channel;
-        if (channel != Channel::X && channel != Channel::Y && channel != Channel::Z) {
-            sources.push_back({rows.data() + c * kValueSize, stride});
-            continue;
+    if (point_count > 0) {
+        std::vector<FieldInfo> decoded = result.fields;
+        std::vector<FieldSource> sources;
+        for (std::size_t c = 0; c < columns.size(); ++c) {
+            const Channel channel = columns[c].target.channel;
+            if (channel != Channel::X && channel != Channel::Y && channel != Channel::Z) {
+                sources.push_back({rows.data() + c * kValueSize, stride});
+                continue;
+            }
+            decoded[c].size = 8;
+            const auto axis = static_cast<std::size_t>(channel) - static_cast<std::size_t>(Channel::X);
+            sources.push_back({reinterpret_cast<const std::byte*>(coordinates.data() + axis), 3 * sizeof(double)});
         }
-        decoded[c].size = 8;
-        const auto axis = static_cast<std::size_t>(channel) - static_cast<std::size_t>(Channel::X);
-        sources.push_back({reinterpret_cast<const std::byte*>(coordinates.data() + axis), 3 * sizeof(double)});
-    }
-    if (point_count > 0) decode_fields(cloud, decoded, targets, sources, false, file);
-    bool has_colour = false;
-    for (std::size_t c = 0; c < columns.size() && point_count > 0; ++c) {
-        const std::byte* first = rows.data() + c * kValueSize;
-        if (!columns[c].colour_shift) continue;
-        if (!has_colour) cloud.rgba.assign(point_count, 0xff000000u);
-        has_colour = true;
-        for (std::size_t i = 0; i < point_count; ++i)
-            cloud.rgba[i] |= static_cast<std::uint32_t>(load_raw<float>(first + i * stride, false))
-                             << *columns[c].colour_shift;
+        decode_fields(cloud, decoded, targets, sources, false, file);
+        bool has_colour = false;
+        for (std::size_t c = 0; c < columns.size(); ++c) {
+            const std::byte* first = rows.data() + c * kValueSize;
+            if (!columns[c].colour_shift) continue;
+            if (!has_colour) cloud.rgba.assign(point_count, 0xff000000u);
+            has_colour = true;
+            for (std::size_t i = 0; i < point_count; ++i)
+                cloud.rgba[i] |= static_cast<std::uint32_t>(load_raw<float>(first + i * stride, false))
+                                 << *columns[c].colour_shift;
+        }
     }
     check_coordinates(cloud, file);
     cloud.width = static_cast<std::uint32_t>(point_count);
