@@ -5,6 +5,8 @@
 // (NormalEstimationOMP). Sets: office1 (NaN removed, full resolution, 254k points) and the
 // synthetic office scan (~170k points), each with k = 10 and with radius 3 cm.
 //
+// ESF: BM_Esf/{vpod,pcl}/<set> over the VFH sets' clusters (points only, one thread each).
+//
 // VFH: BM_Vfh/... of one cluster (cturtle's octant below its mean, ~19k points, our radius-3-cm
 // normals on both sides) and BM_Vfhs/... of many clusters (office1 cut into 25 cm cells with at
 // least 100 points, our k = 10 normals). PCL's side extracts nothing inside the timing: each
@@ -12,12 +14,14 @@
 // VFHEstimation builds on every input although VFH never searches it.
 
 #include "vpod/io/cloud_io.hpp"
+#include "vpod/kernels/esf.hpp"
 #include "vpod/kernels/normals.hpp"
 #include "vpod/kernels/vfh.hpp"
 
 #include "../support/synthetic_office.hpp"
 #include "pcl_cloud.hpp"
 
+#include <pcl/features/esf.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/features/vfh.h>
@@ -253,11 +257,41 @@ void register_vfh(const std::string& kernel, const std::string& set) {
         ->UseRealTime();
 }
 
+// ---- ESF -------------------------------------------------------------------------------------
+
+/// ESF of the VFH sets' clusters (points only), one thread on each side: ESF is a serial kernel
+/// per cluster, which the engine runs in parallel across clusters.
+void register_esf(const std::string& set) {
+    benchmark::RegisterBenchmark(("BM_Esf/vpod/" + set).c_str(), [=](benchmark::State& state) {
+        const VfhSet& input = vfh_set(set);
+        for (auto _ : state)
+            for (const vpod::Indices& cluster : input.clusters)
+                benchmark::DoNotOptimize(vpod::compute_esf(input.points, cluster));
+        state.counters["clusters"] = static_cast<double>(input.clusters.size());
+        state.counters["points"] = static_cast<double>(input.point_count);
+    })->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_Esf/pcl/" + set).c_str(), [=](benchmark::State& state) {
+        const VfhSet& input = vfh_set(set);
+        for (auto _ : state)
+            for (const PclCloud::Ptr& cloud : input.pcl_clouds) {
+                pcl::ESFEstimation<pcl::PointXYZ, pcl::ESFSignature640> estimation;
+                estimation.setInputCloud(cloud);
+                pcl::PointCloud<pcl::ESFSignature640> output;
+                estimation.compute(output);
+                benchmark::DoNotOptimize(output);
+            }
+        state.counters["clusters"] = static_cast<double>(input.clusters.size());
+        state.counters["points"] = static_cast<double>(input.point_count);
+    })->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
 const bool registered = [] {
     for (const char* set : {"office1_k10", "office1_r3cm", "synthetic_k10", "synthetic_r3cm"})
         register_normals(set);
     register_vfh("Vfh", "cturtle_octant0");
     register_vfh("Vfhs", "office1_cells25cm");
+    register_esf("cturtle_octant0");
+    register_esf("office1_cells25cm");
     return true;
 }();
 

@@ -8,6 +8,8 @@
 #include "vpod/kernels/outlier_removal.hpp"
 #include "vpod/kernels/voxel_grid.hpp"
 
+#include "pcl_test_clouds.hpp"
+
 #include <pcl/filters/radius_outlier_removal.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
@@ -20,7 +22,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 #include <random>
 #include <set>
@@ -31,15 +32,6 @@ namespace vpod {
 namespace {
 
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
-
-/// The finite points of a PCL test cloud (PCL's clustering aborts on NaN).
-Points finite_points(const std::string& name) {
-    const Points all = read_cloud(std::filesystem::path(VPOD_DATA_DIR) / "pcl" / (name + ".pcd")).points;
-    Indices finite;
-    for (Eigen::Index i = 0; i < all.cols(); ++i)
-        if (all.col(i).allFinite()) finite.push_back(static_cast<std::uint32_t>(i));
-    return select_points(all, finite);
-}
 
 PclCloud::Ptr to_pcl(const Points& points, bool is_dense = true) {
     PclCloud::Ptr cloud(new PclCloud);
@@ -106,14 +98,14 @@ void expect_same_voxel_grid(const std::string& name, const Points& points, float
 
 TEST(PreprocessOracle, VoxelGridMatchesPcl) {
     for (const std::string& name : real_clouds())
-        for (const float leaf : {0.01f, 0.03f}) expect_same_voxel_grid(name, finite_points(name), leaf);
+        for (const float leaf : {0.01f, 0.03f}) expect_same_voxel_grid(name, test::finite_pcl_test_cloud(name), leaf);
     expect_same_voxel_grid("generated", generated_scene(1), 0.01f);
 }
 
 TEST(PreprocessOracle, StatisticalOutlierRemovalMatchesPcl) {
     for (const std::string& name : real_clouds())
         for (const auto& [k, multiplier] : {std::pair{50u, 1.0}, std::pair{8u, 0.5}}) {
-            const Points points = finite_points(name);
+            const Points points = test::finite_pcl_test_cloud(name);
             pcl::StatisticalOutlierRemoval<pcl::PointXYZ> filter;
             filter.setInputCloud(to_pcl(points));
             filter.setMeanK(static_cast<int>(k));
@@ -129,7 +121,7 @@ TEST(PreprocessOracle, StatisticalOutlierRemovalMatchesPcl) {
 
 TEST(PreprocessOracle, RadiusOutlierRemovalMatchesPclOnNonDenseClouds) {
     std::vector<std::pair<std::string, Points>> clouds;
-    for (const std::string& name : real_clouds()) clouds.emplace_back(name, finite_points(name));
+    for (const std::string& name : real_clouds()) clouds.emplace_back(name, test::finite_pcl_test_cloud(name));
     clouds.emplace_back("generated", generated_scene(2));
     for (const auto& [name, points] : clouds)
         for (const auto& [radius, neighbors] : {std::pair{0.01f, 5u}, std::pair{0.03f, 20u}}) {
@@ -177,11 +169,11 @@ void expect_same_clusters(const std::string& name, const Points& points, const C
 
 TEST(PreprocessOracle, EuclideanClustersMatchPcl) {
     for (const std::string& name : real_clouds()) {
-        const Points downsampled = voxel_grid(finite_points(name), {.leaf_size = 0.01f});
+        const Points downsampled = voxel_grid(test::finite_pcl_test_cloud(name), {.leaf_size = 0.01f});
         expect_same_clusters(name + "_1cm", downsampled, {.tolerance = 0.10f, .min_points = 100});
         expect_same_clusters(name + "_1cm", downsampled, {.tolerance = 0.02f, .min_points = 10, .max_points = 5000});
     }
-    expect_same_clusters("milk", finite_points("milk"), {.tolerance = 0.005f, .min_points = 1});
+    expect_same_clusters("milk", test::finite_pcl_test_cloud("milk"), {.tolerance = 0.005f, .min_points = 1});
     expect_same_clusters("generated", generated_scene(3), {.tolerance = 0.01f, .min_points = 1});
     expect_same_clusters("generated", generated_scene(3), {.tolerance = 0.05f, .min_points = 50});
     Points line(3, 5);

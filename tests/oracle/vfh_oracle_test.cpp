@@ -9,6 +9,8 @@
 #include "vpod/kernels/normals.hpp"
 #include "vpod/kernels/vfh.hpp"
 
+#include "pcl_test_clouds.hpp"
+
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/vfh.h>
 #include <pcl/point_cloud.h>
@@ -19,7 +21,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 #include <random>
 #include <string>
@@ -28,7 +29,6 @@
 namespace vpod {
 namespace {
 
-namespace fs = std::filesystem;
 
 /// One input cluster; normals either come with it (file or generated) or are estimated.
 struct Sample {
@@ -38,17 +38,6 @@ struct Sample {
     NormalParams normal_params;
     Eigen::Vector3f viewpoint = Eigen::Vector3f::Zero();
 };
-
-Points valid_columns(const Points& points) {
-    Indices valid;
-    for (Eigen::Index i = 0; i < points.cols(); ++i)
-        if (points.col(i).allFinite()) valid.push_back(static_cast<std::uint32_t>(i));
-    return select_points(points, valid);
-}
-
-PointCloud load(const std::string& stem) {
-    return read_cloud(fs::path(VPOD_DATA_DIR) / "pcl" / (stem + ".pcd"));
-}
 
 NormalParams by_k(std::size_t k, const Eigen::Vector3f& viewpoint) {
     return {k, 0.0f, viewpoint};
@@ -97,7 +86,7 @@ Sample generated_cylinder(std::mt19937& random) {
 
 /// cturtle split into its octants around the mean: eight partial views of one scene.
 std::vector<Sample> cturtle_octants() {
-    const Points points = valid_columns(load("cturtle").points);
+    const Points points = test::finite_columns(test::pcl_test_cloud("cturtle").points);
     const Eigen::Vector3f mean = points.rowwise().mean();
     std::vector<Indices> parts(8);
     for (Eigen::Index i = 0; i < points.cols(); ++i) {
@@ -120,20 +109,20 @@ std::vector<Sample> cturtle_octants() {
 std::vector<Sample> real_samples() {
     std::vector<Sample> samples;
     samples.push_back({"milk",
-                       valid_columns(load("milk").points),
+                       test::finite_columns(test::pcl_test_cloud("milk").points),
                        {},
                        by_radius(0.03f, Eigen::Vector3f::Zero()),
                        Eigen::Vector3f::Zero()});
     // car6 is a sparse outdoor scan tens of metres from its origin.
-    const Points car = valid_columns(load("car6").points);
+    const Points car = test::finite_columns(test::pcl_test_cloud("car6").points);
     const Eigen::Vector3f car_viewpoint = car.rowwise().mean() + Eigen::Vector3f(5.0f, -8.0f, 2.0f);
     samples.push_back({"car6", car, {}, by_k(10, car_viewpoint), car_viewpoint});
-    const PointCloud bunny = load("bun0");
+    const PointCloud bunny = test::pcl_test_cloud("bun0");
     samples.push_back({"bun0_file_normals", bunny.points, bunny.normals, {}, Eigen::Vector3f(0, 0, 1)});
     samples.push_back(
         {"bun0", bunny.points, {}, by_k(10, Eigen::Vector3f(0, 0, 1)), Eigen::Vector3f(0, 0, 1)});
     // octants: eight points; their normals point away from the origin.
-    const Points octants = load("octants").points;
+    const Points octants = test::pcl_test_cloud("octants").points;
     samples.push_back({"octants", octants, octants.colwise().normalized(), {}, Eigen::Vector3f(1, 2, 3)});
     for (Sample& octant : cturtle_octants()) samples.push_back(std::move(octant));
     return samples;
@@ -372,7 +361,7 @@ std::vector<std::uint8_t> boundary_ties(const pcl::PointCloud<pcl::PointXYZ>::Pt
 TEST(NormalsOracle, AgreesWithPclNormalEstimation) {
     std::vector<Sample> samples = real_samples();
     Sample office{
-        "office1", valid_columns(load("office1").points), {}, by_k(10, Eigen::Vector3f::Zero()), {}};
+        "office1", test::finite_columns(test::pcl_test_cloud("office1").points), {}, by_k(10, Eigen::Vector3f::Zero()), {}};
     samples.push_back(office);
     office.name = "office1_radius";
     office.normal_params = by_radius(0.03f, Eigen::Vector3f::Zero());
