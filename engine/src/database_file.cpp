@@ -29,10 +29,19 @@ constexpr std::size_t kHeaderBytes = 64;
 constexpr std::size_t kTableEntryBytes = 32;
 constexpr std::size_t kAlignment = 64;
 
-enum Section : std::uint32_t { kMeta = 1, kFull, kPoints, kEntries, kMasks, kVfh, kGroupSums };
-constexpr std::uint32_t kSectionCount = 7;
+enum Section : std::uint32_t { kMeta = 1, kFull, kPoints, kEntries, kMasks, kVfh, kGroupSums, kEsf, kEsfGroupSums };
+constexpr std::uint32_t kSectionCount = 9;
 constexpr std::array<std::string_view, kSectionCount + 1> kSectionNames{
-    "", "meta", "full models", "points", "entries", "point masks", "vfh", "vfh group sums"};
+    "", "meta", "full models", "points", "entries", "point masks", "vfh", "vfh group sums", "esf", "esf group sums"};
+
+/// A histogram matrix's two sections: its rows and their group sums.
+struct HistogramSections {
+    Section rows;
+    Section group_sums;
+    std::size_t dimension;
+};
+constexpr HistogramSections kVfhSections{kVfh, kGroupSums, kVfhBins};
+constexpr HistogramSections kEsfSections{kEsf, kEsfGroupSums, kEsfBins};
 
 // u32 class, 3 f32 viewpoint, u64 offset, u64 count, u32 has object pose, 12 f32 object pose
 // (3 x 4 row-major; zero when it has none)
@@ -91,6 +100,7 @@ std::string meta_section(const ModelDatabase& db) {
     put(out, f.voxel_grid ? f.voxel_grid->min_points_per_voxel : 0u);
     put(out, static_cast<std::uint64_t>(f.normal_k));
     put(out, vfh_switch_bits(f.vfh));
+    put(out, f.esf.samples), put(out, f.esf.seed);
     put(out, static_cast<std::uint32_t>(db.classes.size()));
     for (const std::string& name : db.classes) put_string(out, name);
     put(out, static_cast<std::uint32_t>(db.full_models.size()));
@@ -102,6 +112,7 @@ std::string meta_section(const ModelDatabase& db) {
 void check_consistent(const ModelDatabase& db) {
     auto fail = [](const std::string& problem) { throw std::invalid_argument("encode_database: " + problem); };
     if (db.vfh.rows() != db.entries.size() || db.vfh.dimension() != kVfhBins) fail("VFH rows do not match the entries");
+    if (db.esf.rows() != db.entries.size() || db.esf.dimension() != kEsfBins) fail("ESF rows do not match the entries");
     for (const FullModel& full : db.full_models) {
         if (full.class_id >= db.classes.size()) fail("a full model's class is out of range");
         if (full.object_pose && (!full.object_pose->matrix().allFinite() ||
@@ -238,37 +249,52 @@ std::size_t rows_of(const Layout& layout) {
     return layout.sections[kVfh].size() / (histogram_stride(kVfhBins) * sizeof(float));
 }
 
-/// Checks the vfh and group-sum section sizes against the row count.
-void check_vfh_sizes(const Layout& layout, std::size_t rows, const std::filesystem::path& name) {
-    const std::size_t row_bytes = histogram_stride(kVfhBins) * sizeof(float);
-    if (layout.sections[kVfh].size() != rows * row_bytes)
-        throw IoError(name, "section 'vfh': " + std::to_string(layout.sections[kVfh].size()) +
+/// Checks a matrix's row and group-sum section sizes against the row count.
+void check_histogram_sizes(const Layout& layout, const HistogramSections& matrix, std::size_t rows,
+                           const std::filesystem::path& name) {
+    const std::size_t row_bytes = histogram_stride(matrix.dimension) * sizeof(float);
+    const std::string_view section = kSectionNames[matrix.rows];
+    if (layout.sections[matrix.rows].size() != rows * row_bytes)
+        throw IoError(name, "section '" + std::string(section) + "': " + std::to_string(layout.sections[matrix.rows].size()) +
                                 " bytes, not one row of " + std::to_string(row_bytes) + " per entry");
-    if (layout.sections[kGroupSums].size() != rows * histogram_group_stride(kVfhBins) * sizeof(float))
-        throw IoError(name, "section 'vfh group sums': its size does not match the vfh rows");
+    if (layout.sections[matrix.group_sums].size() != rows * histogram_group_stride(matrix.dimension) * sizeof(float))
+        throw IoError(name, "section '" + std::string(kSectionNames[matrix.group_sums]) + "': its size does not match the " +
+                                std::string(section) + " rows");
 }
 
-/// The rows as an owning matrix (which recomputes their group sums); bins are checked.
-HistogramMatrix copy_rows(std::span<const std::byte> vfh, std::size_t rows, const std::filesystem::path& name) {
-    HistogramMatrix matrix(kVfhBins);
-    matrix.reserve(rows);
-    VfhHistogram row;
-    const std::size_t row_bytes = histogram_stride(kVfhBins) * sizeof(float);
+/// The rows as an owning matrix (which recomputes their group sums), bins checked, and the
+/// stored group sums checked against those: they are derived data that search trusts.
+HistogramMatrix read_histograms(const Layout& layout, const HistogramSections& matrix, std::size_t rows,
+                                const std::filesystem::path& name) {
+    check_histogram_sizes(layout, matrix, rows, name);
+    const std::span<const std::byte> bytes = layout.sections[matrix.rows];
+    const std::string section(kSectionNames[matrix.rows]);
+    HistogramMatrix out(matrix.dimension);
+    out.reserve(rows);
+    std::vector<float> row(matrix.dimension);
+    const std::size_t row_bytes = histogram_stride(matrix.dimension) * sizeof(float);
     try {
         for (std::size_t i = 0; i < rows; ++i) {
-            std::memcpy(row.data(), vfh.data() + i * row_bytes, sizeof row);
-            matrix.append(row);
+            std::memcpy(row.data(), bytes.data() + i * row_bytes, row.size() * sizeof(float));
+            out.append(row);
         }
     } catch (const std::invalid_argument& error) {
-        throw IoError(name, std::string("section 'vfh': ") + error.what());
+        throw IoError(name, "section '" + section + "': " + error.what());
     }
-    return matrix;
+    const std::span<const std::byte> stored = layout.sections[matrix.group_sums];
+    if (out.rows() > 0 && std::memcmp(out.view().group_sums, stored.data(), stored.size()) != 0)
+        throw IoError(name, "section '" + std::string(kSectionNames[matrix.group_sums]) + "': not the sums of the " +
+                                section + " rows");
+    return out;
 }
 
-/// The group sums are derived data that search trusts: they must be those of the rows.
-void check_group_sums(const HistogramMatrix& rebuilt, std::span<const std::byte> stored, const std::filesystem::path& name) {
-    if (rebuilt.rows() > 0 && std::memcmp(rebuilt.view().group_sums, stored.data(), stored.size()) != 0)
-        throw IoError(name, "section 'vfh group sums': not the sums of the vfh rows");
+void put_histograms(std::array<std::string, kSectionCount + 1>& sections, const HistogramSections& matrix,
+                    const HistogramMatrix& histograms) {
+    const HistogramMatrixView view = histograms.view();
+    if (view.rows == 0) return;
+    sections[matrix.rows].assign(reinterpret_cast<const char*>(view.data), view.rows * view.stride * sizeof(float));
+    sections[matrix.group_sums].assign(reinterpret_cast<const char*>(view.group_sums),
+                                       view.rows * histogram_group_stride(matrix.dimension) * sizeof(float));
 }
 
 /// body(i) for i in [0, count) in parallel; what the first failing record (in file order,
@@ -323,12 +349,8 @@ std::string encode_database(const ModelDatabase& db) {
         mask_offset += mask.size();
         sections[kMasks].append(reinterpret_cast<const char*>(mask.data()), mask.size() * sizeof(std::uint64_t));
     }
-    const HistogramMatrixView vfh = db.vfh.view();
-    if (vfh.rows > 0) {
-        sections[kVfh].assign(reinterpret_cast<const char*>(vfh.data), vfh.rows * vfh.stride * sizeof(float));
-        sections[kGroupSums].assign(reinterpret_cast<const char*>(vfh.group_sums),
-                                    vfh.rows * histogram_group_stride(kVfhBins) * sizeof(float));
-    }
+    put_histograms(sections, kVfhSections, db.vfh);
+    put_histograms(sections, kEsfSections, db.esf);
 
     auto align = [](std::size_t offset) { return (offset + kAlignment - 1) / kAlignment * kAlignment; };
     std::string table;
@@ -415,6 +437,8 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     const auto switches = meta.get<std::uint32_t>();
     if (switches & ~kVfhSwitchMask) meta.fail("unknown VFH switches");
     features.vfh = {(switches & kNormalizeBins) != 0, (switches & kNormalizeDistances) != 0, (switches & kFillSizeComponent) != 0};
+    features.esf.samples = meta.get<std::uint32_t>();
+    features.esf.seed = meta.get<std::uint64_t>();
     // The detector uses these as they are: a forged value would fail every scan, not this file.
     try {
         validate_partial_model_params(db.config.partial);
@@ -500,9 +524,8 @@ ModelDatabase decode_database(std::span<const std::byte> image, const std::files
     const std::size_t rows = rows_of(layout);
     if (rows != entry_count)
         throw IoError(name, "section 'vfh': " + std::to_string(rows) + " rows for " + std::to_string(entry_count) + " entries");
-    check_vfh_sizes(layout, rows, name);
-    db.vfh = copy_rows(layout.sections[kVfh], rows, name);
-    check_group_sums(db.vfh, layout.sections[kGroupSums], name);
+    db.vfh = read_histograms(layout, kVfhSections, rows, name);
+    db.esf = read_histograms(layout, kEsfSections, rows, name);
     return db;
 }
 
@@ -520,8 +543,7 @@ HistogramMatrixView vfh_in_place(std::span<const std::byte> image, const std::fi
         throw std::invalid_argument("vfh_in_place: the image must start on a 64-byte boundary");
     const Layout layout = parse_layout(image, name);
     const std::size_t rows = rows_of(layout);
-    check_vfh_sizes(layout, rows, name);
-    check_group_sums(copy_rows(layout.sections[kVfh], rows, name), layout.sections[kGroupSums], name);
+    read_histograms(layout, kVfhSections, rows, name);
     return {reinterpret_cast<const float*>(layout.sections[kVfh].data()), rows, kVfhBins, histogram_stride(kVfhBins),
             reinterpret_cast<const float*>(layout.sections[kGroupSums].data())};
 }

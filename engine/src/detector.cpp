@@ -105,9 +105,10 @@ Detector::Detector(ModelDatabase database, DetectorConfig config)
 void Detector::start() {
     validate_detector_config(config_);
     if (database_.entries.empty()) throw std::invalid_argument("Detector: the model database is empty");
-    if (database_.vfh.rows() != database_.entries.size())
-        throw std::invalid_argument("Detector: the database has " + std::to_string(database_.vfh.rows()) +
-                                    " VFH rows for " + std::to_string(database_.entries.size()) + " entries");
+    if (database_.vfh.rows() != database_.entries.size() || database_.esf.rows() != database_.entries.size())
+        throw std::invalid_argument("Detector: the database has " + std::to_string(database_.vfh.rows()) + " VFH and " +
+                                    std::to_string(database_.esf.rows()) + " ESF rows for " +
+                                    std::to_string(database_.entries.size()) + " entries");
     for (const ModelEntry& entry : database_.entries)
         if (entry.full_model >= database_.full_models.size() || entry.class_id >= database_.classes.size())
             throw std::invalid_argument("Detector: a database entry names a missing full model or class");
@@ -117,6 +118,7 @@ void Detector::start() {
         throw std::invalid_argument("Detector: the database's features were computed on a " + grid_text(recipe.voxel_grid) +
                                     " but the segmentation uses a " + grid_text(config_.segmentation.voxel_grid) +
                                     " (start from detector_defaults(database))");
+    retrieval_.emplace(database_, config_.retrieval);
     if (config_.threads > 0) arena_ = std::make_unique<Arena>(config_.threads);
 }
 
@@ -173,18 +175,20 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     tbb::parallel_invoke(
         [&] {
             const Clock::time_point t = Clock::now();
+            const FeatureRecipe& recipe = database_.config.features;
             tbb::parallel_for(std::size_t{0}, n, [&](std::size_t s) {
-                result.detections[s].vfh =
-                    describe_points(segmented.points, cluster_points[s], viewpoint, database_.config.features);
+                Detection& detection = result.detections[s];
+                detection.vfh = describe_points(segmented.points, cluster_points[s], viewpoint, recipe);
+                detection.esf = describe_shape(segmented.points, cluster_points[s], recipe);
             });
-            HistogramMatrix queries(kVfhBins);
+            std::vector<ClusterDescriptors> queries;
             std::vector<std::size_t> query_detection;
             for (std::size_t s = 0; s < n; ++s)
-                if (kept[s] && result.detections[s].vfh) {
-                    queries.append(*result.detections[s].vfh);
+                if (kept[s]) {
+                    queries.push_back({result.detections[s].vfh, result.detections[s].esf});
                     query_detection.push_back(s);
                 }
-            std::vector<std::vector<Match>> found = retrieve(database_, queries, config_.retrieval);
+            std::vector<std::vector<Match>> found = retrieval_->search(queries);
             for (std::size_t q = 0; q < found.size(); ++q) matches[query_detection[q]] = std::move(found[q]);
             result.timing.features_ms = ms_since(t);
         },

@@ -101,11 +101,18 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
 
     // The VFH methods' retrieval (top 1, full models or every entry) for every cluster with a
     // VFH, the prefilter's drops too: the detector retrieves for kept clusters only.
-    HistogramMatrix queries(kVfhBins);
+    std::vector<ClusterDescriptors> queries;
     for (const Detection& detection : result.detections)
-        if (detection.vfh) queries.append(*detection.vfh);
-    const std::vector<std::vector<Match>> near_full = retrieve(db, queries, {1, kInfinity, CandidatePool::full_models});
-    const std::vector<std::vector<Match>> near_any = retrieve(db, queries, {1, kInfinity, CandidatePool::all_entries});
+        if (detection.vfh) queries.push_back({detection.vfh, std::nullopt});
+    const auto nearest_vfh = [&](CandidatePool pool) {
+        RetrievalConfig config;
+        config.top_k = 1;
+        config.pool = pool;
+        config.ranking = Ranking::vfh;
+        return retrieve(db, queries, config);
+    };
+    const std::vector<std::vector<Match>> near_full = nearest_vfh(CandidatePool::full_models);
+    const std::vector<std::vector<Match>> near_any = nearest_vfh(CandidatePool::all_entries);
 
     ScanRecord record;
     std::set<std::uint32_t> in_a_cluster;  // labels: a scan's label values are the file's, any size

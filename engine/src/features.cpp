@@ -17,6 +17,7 @@ void validate_feature_recipe(const FeatureRecipe& recipe) {
         fail("the normal radius must be finite and > 0");
     if (recipe.normal_k > kMaxNormalNeighbors) fail("normal_k must be at most kMaxNormalNeighbors");
     if (recipe.min_points < 2) fail("min_points must be >= 2");
+    if (recipe.esf.samples == 0) fail("ESF needs at least one sample");
 }
 
 std::optional<VfhHistogram> describe_points(const Points& points, const Indices& indices,
@@ -39,6 +40,14 @@ std::optional<VfhHistogram> describe_points(const Points& points, const Indices&
     params.normalize_distances = recipe.vfh.normalize_distances;
     params.fill_size_component = recipe.vfh.fill_size_component;
     return compute_vfh(select_points(points, indices), normals.normals, params);
+}
+
+std::optional<EsfHistogram> describe_shape(const Points& points, const Indices& indices, const FeatureRecipe& recipe) {
+    if (indices.size() < recipe.min_points) return std::nullopt;
+    EsfParams params;
+    params.samples = recipe.esf.samples;
+    params.seed = recipe.esf.seed;
+    return compute_esf(points, indices, params);
 }
 
 }  // namespace vpod

@@ -37,6 +37,7 @@ struct ViewModels {
     FullModel full;
     std::vector<ModelEntry> entries;
     std::vector<VfhHistogram> vfh;
+    std::vector<EsfHistogram> esf;
     std::string error;
     bool too_sparse = false;  ///< error says why; the view is skipped, not fatal
 };
@@ -116,11 +117,13 @@ ViewModels view_models(const ModelView& view, const std::vector<std::string>& cl
         else
             vfh = describe_points(full.points, cut.points, cut_normals(full.points, cut, left, full_normals, normal_params),
                                   full.viewpoint, config.features);
-        if (!vfh) {
+        const std::optional<EsfHistogram> esf = vfh ? describe_shape(full.points, cut.points, config.features) : std::nullopt;
+        if (!vfh || !esf) {
             if (cut.kind == CutKind::full) {
                 out.too_sparse = true;
-                out.error = what + ": fewer than " + std::to_string(config.features.min_points) +
-                            " points with a normal (normal_radius_m too small?)";
+                out.error = what + (vfh ? ": its points make no triangle for the ESF"
+                                        : ": fewer than " + std::to_string(config.features.min_points) +
+                                              " points with a normal (normal_radius_m too small?)");
                 return out;
             }
             continue;
@@ -134,6 +137,7 @@ ViewModels view_models(const ModelView& view, const std::vector<std::string>& cl
         entry.points = PointMask::of(cut.points, static_cast<std::size_t>(full.points.cols()));
         out.entries.push_back(std::move(entry));
         out.vfh.push_back(*vfh);
+        out.esf.push_back(*esf);
     }
     return out;
 }
@@ -218,6 +222,7 @@ ModelDatabase build_model_database(std::span<const ModelView> views, const Datab
             view.entries[e].full_model = full_id;
             database.entries.push_back(std::move(view.entries[e]));
             database.vfh.append(view.vfh[e]);
+            database.esf.append(view.esf[e]);
         }
         database.full_models.push_back(std::move(view.full));
         view = ViewModels{};

@@ -92,6 +92,8 @@ TEST(DatabaseFile, RoundTripsBitForBit) {
         EXPECT_EQ(a.full_model, b.full_model);
     }
     EXPECT_EQ(std::memcmp(back.vfh.data(), db.vfh.data(), db.vfh.rows() * db.vfh.stride() * sizeof(float)), 0);
+    ASSERT_EQ(back.esf.rows(), db.entries.size());
+    EXPECT_EQ(std::memcmp(back.esf.data(), db.esf.data(), db.esf.rows() * db.esf.stride() * sizeof(float)), 0);
     EXPECT_EQ(back.config.partial.step_m, db.config.partial.step_m);
     EXPECT_EQ(back.config.features, db.config.features);
 
@@ -150,8 +152,9 @@ TEST(DatabaseFile, RefusesTruncatedFiles) {
 
 TEST(DatabaseFile, RefusesACorruptedByteInEverySection) {
     const std::string file = encode_database(small_database());
-    const char* names[] = {"meta", "full models", "points", "entries", "point masks", "vfh", "vfh group sums"};
-    for (std::size_t s = 0; s < 7; ++s) {
+    const std::vector<std::string> names = {"meta",        "full models", "points", "entries",       "point masks",
+                                            "vfh",         "vfh group sums", "esf",  "esf group sums"};
+    for (std::size_t s = 0; s < names.size(); ++s) {
         const std::size_t entry = 64 + 32 * s;
         const std::uint64_t offset = u64_at(file, entry + 8), size = u64_at(file, entry + 16);
         ASSERT_GT(size, 0u) << names[s];
@@ -171,7 +174,7 @@ TEST(DatabaseFile, RefusesACorruptedByteInEverySection) {
     table[64 + 32 * 3 + 16] ^= 1;  // a section size
     EXPECT_NE(refusal(table).find("corrupted section table"), std::string::npos);
     std::string padding = file;
-    padding[64 + 7 * 32 + 4] = 1;  // between the table and the first section
+    padding[64 + names.size() * 32 + 4] = 1;  // between the table and the first section
     EXPECT_NE(refusal(padding).find("padding"), std::string::npos);
 }
 
@@ -181,6 +184,7 @@ TEST(DatabaseFile, RecordsTheWholeFeatureRecipeAndItsContentId) {
     config.features.voxel_grid.reset();
     config.features.normal_k = 12;
     config.features.vfh = {false, true, true};
+    config.features.esf = {500, 77};
     config.features.min_points = 60;
     const ModelDatabase db = build_model_database(views, config);
     const std::string file = encode_database(db);

@@ -131,6 +131,29 @@ TEST(Detector, ReportsPrefilteredClustersOnlyWhenAsked) {
     EXPECT_EQ(found->object_class, std::optional<std::string>("chair"));
 }
 
+TEST(Detector, AClusterTooSparseForNormalsIsStillProposedModelsByItsShape) {
+    // Every 8th point of the chair: too far apart for 3 cm normals, close enough for a cluster.
+    const Points& dense = lone_chair_scan().scan.cloud.points;
+    Indices sparse;
+    for (Eigen::Index i = 0; i < dense.cols(); i += 8) sparse.push_back(static_cast<std::uint32_t>(i));
+    DetectorConfig config = chair_detector().config();
+    config.segmentation.radius_outliers.reset();
+    config.segmentation.clustering.min_points = 50;
+    const DetectionResult result =
+        Detector(chair_database(), config).detect(select_points(dense, sparse), lone_chair_scan().sensor_pose);
+    ASSERT_EQ(result.detections.size(), 1u);
+    const Detection& chair = result.detections[0];
+    EXPECT_FALSE(chair.vfh.has_value());
+    ASSERT_TRUE(chair.esf.has_value());
+    EXPECT_EQ(chair.candidates.size(), config.retrieval.top_k);
+    // The paper's ranking has nothing to compare it by.
+    config.retrieval.ranking = Ranking::vfh;
+    const DetectionResult by_vfh =
+        Detector(chair_database(), config).detect(select_points(dense, sparse), lone_chair_scan().sensor_pose);
+    ASSERT_EQ(by_vfh.detections.size(), 1u);
+    EXPECT_TRUE(by_vfh.detections[0].candidates.empty());
+}
+
 TEST(Detector, ABoardTheSizeOfAChairBackIsNotAChair) {
     scanner::SceneObject board;
     board.source = scanner::BuiltinSource{"board", {{"width", 0.44}, {"height", 0.45}}};

@@ -159,7 +159,7 @@ std::vector<ModelView> two_class_views() {
     return views;
 }
 
-TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhPerEntry) {
+TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhAndEsfPerEntry) {
     const std::vector<ModelView> views = two_class_views();
     DatabaseConfig config;
     const ModelDatabase db = build_model_database(views, config);
@@ -168,6 +168,7 @@ TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhPerEntry) {
     EXPECT_EQ(db.full_models[0].class_id, 1u);
     EXPECT_EQ(db.full_models[1].class_id, 0u);
     EXPECT_EQ(db.vfh.rows(), db.entries.size());
+    EXPECT_EQ(db.esf.rows(), db.entries.size());
     EXPECT_EQ(db.count(0, CutKind::full) + db.count(1, CutKind::full), 3u);
     // The chair box 0.4 x 0.4 x 0.9: 6 bottom cuts, 1 a side (0.4 -> 0.3).
     EXPECT_EQ(db.count(0, CutKind::bottom), 6u);
@@ -195,6 +196,14 @@ TEST(ModelDatabase, HoldsFullModelsTheirCutsAndOneVfhPerEntry) {
         const VfhHistogram expected = compute_vfh(points, normals.normals, params);
         const std::span<const float> row = db.vfh.row(i);
         ASSERT_TRUE(std::equal(row.begin(), row.end(), expected.begin())) << i;
+        // And the ESF the recipe's sampler draws from the same points.
+        EsfParams esf;
+        esf.samples = config.features.esf.samples;
+        esf.seed = config.features.esf.seed;
+        const std::optional<EsfHistogram> shape = compute_esf(points, esf);
+        ASSERT_TRUE(shape);
+        const std::span<const float> esf_row = db.esf.row(i);
+        ASSERT_TRUE(std::equal(esf_row.begin(), esf_row.end(), shape->begin())) << i;
     }
     // Downsampled at 1 cm: the 1 cm grid of the box stays about as dense.
     EXPECT_GT(db.full_models[1].points.cols(), 3000);
@@ -215,6 +224,7 @@ TEST(ModelDatabase, SameForOneAndTwoThreads) {
     for (std::size_t f = 0; f < one.full_models.size(); ++f)
         EXPECT_EQ(one.full_models[f].points, two.full_models[f].points);
     EXPECT_EQ(std::memcmp(one.vfh.data(), two.vfh.data(), one.vfh.rows() * one.vfh.stride() * sizeof(float)), 0);
+    EXPECT_EQ(std::memcmp(one.esf.data(), two.esf.data(), one.esf.rows() * one.esf.stride() * sizeof(float)), 0);
 }
 
 TEST(PointMask, HoldsAscendingColumnsAsBits) {

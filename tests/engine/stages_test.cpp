@@ -62,30 +62,94 @@ TEST(DescribeStage, BadRecipesAreRefused) {
     EXPECT_THROW(validate_feature_recipe(recipe), std::invalid_argument);
 }
 
+ClusterDescriptors descriptors_of(const ModelDatabase& db, std::size_t entry) {
+    ClusterDescriptors d{VfhHistogram{}, EsfHistogram{}};
+    std::copy_n(db.vfh.row(entry).begin(), kVfhBins, d.vfh->begin());
+    std::copy_n(db.esf.row(entry).begin(), kEsfBins, d.esf->begin());
+    return d;
+}
+
+RetrievalConfig retrieval(std::size_t k, CandidatePool pool, Ranking ranking, float max_distance = kInfinityForTest) {
+    RetrievalConfig config;
+    config.top_k = k;
+    config.pool = pool;
+    config.ranking = ranking;
+    config.max_distance = max_distance;
+    return config;
+}
+
 TEST(RetrieveStage, ProposesTheNearestEntriesOfItsPool) {
     const ModelDatabase& db = chair_database();
     const std::size_t partial = 1;  // the first cut of the first view
     ASSERT_NE(db.entries[partial].kind, CutKind::full);
-    HistogramMatrix queries(kVfhBins);
-    queries.append(db.vfh.row(partial));
-    queries.append(db.vfh.row(0));
+    const std::vector<ClusterDescriptors> queries{descriptors_of(db, partial), descriptors_of(db, 0)};
 
-    const std::vector<std::vector<Match>> all = retrieve(db, queries, {3, kInfinityForTest, CandidatePool::all_entries});
-    ASSERT_EQ(all.size(), 2u);
-    ASSERT_EQ(all[0].size(), 3u);
-    EXPECT_EQ(all[0][0].index, partial);
-    EXPECT_EQ(all[0][0].distance, 0.0f);
-    EXPECT_LE(all[0][1].distance, all[0][2].distance);
+    for (const Ranking ranking : {Ranking::fused, Ranking::vfh, Ranking::esf}) {
+        SCOPED_TRACE(ranking_name(ranking));
+        const std::vector<std::vector<Match>> all = retrieve(db, queries, retrieval(3, CandidatePool::all_entries, ranking));
+        ASSERT_EQ(all.size(), 2u);
+        ASSERT_EQ(all[0].size(), 3u);
+        EXPECT_EQ(all[0][0].index, partial);
+        EXPECT_EQ(all[0][0].distance, 0.0f);
+        EXPECT_LE(all[0][1].distance, all[0][2].distance);
 
-    const std::vector<std::vector<Match>> full = retrieve(db, queries, {5, kInfinityForTest, CandidatePool::full_models});
-    for (const std::vector<Match>& matches : full)
-        for (const Match& match : matches) EXPECT_EQ(db.entries[match.index].kind, CutKind::full);
-    EXPECT_EQ(full[1][0].index, 0u);
+        const std::vector<std::vector<Match>> full = retrieve(db, queries, retrieval(5, CandidatePool::full_models, ranking));
+        for (const std::vector<Match>& matches : full)
+            for (const Match& match : matches) EXPECT_EQ(db.entries[match.index].kind, CutKind::full);
+        EXPECT_EQ(full[1][0].index, 0u);
 
-    const std::vector<std::vector<Match>> near = retrieve(db, queries, {5, 0.0f, CandidatePool::all_entries});
-    for (const Match& match : near[0]) EXPECT_EQ(match.distance, 0.0f);
-    EXPECT_THROW(retrieve(db, queries, {0, kInfinityForTest, CandidatePool::all_entries}), std::invalid_argument);
-    EXPECT_THROW(retrieve(db, queries, {kMaxTopK + 1, kInfinityForTest, CandidatePool::all_entries}), std::invalid_argument);
+        const std::vector<std::vector<Match>> near = retrieve(db, queries, retrieval(5, CandidatePool::all_entries, ranking, 0.0f));
+        for (const Match& match : near[0]) EXPECT_EQ(match.distance, 0.0f);
+    }
+    EXPECT_THROW(retrieve(db, queries, retrieval(0, CandidatePool::all_entries, Ranking::fused)), std::invalid_argument);
+    EXPECT_THROW(retrieve(db, queries, retrieval(kMaxTopK + 1, CandidatePool::all_entries, Ranking::fused)),
+                 std::invalid_argument);
+    RetrievalConfig no_weight;
+    no_weight.vfh_weight = 0;
+    EXPECT_THROW(retrieve(db, queries, no_weight), std::invalid_argument);
+    EXPECT_THROW(RetrievalIndex(db, {}).search(queries, 0), std::invalid_argument);
+}
+
+TEST(RetrieveStage, FusedDistanceIsTheEsfPlusTheWeightedVfh) {
+    const ModelDatabase& db = chair_database();
+    const std::vector<ClusterDescriptors> query{descriptors_of(db, 1)};
+    RetrievalConfig config;
+    config.top_k = 20;
+    const RetrievalIndex index(db, config);
+    const std::vector<Match> found = index.search(query)[0];
+    ASSERT_EQ(found.size(), 20u);
+    for (const Match& match : found) {
+        const float expected = chi_squared_distance(*query[0].esf, db.esf.row(match.index)) +
+                               config.vfh_weight * chi_squared_distance(*query[0].vfh, db.vfh.row(match.index));
+        EXPECT_NEAR(match.distance, expected, 1e-5f * expected + 1e-7f) << "entry " << match.index;
+    }
+    // The same ranking as a brute-force sort by that distance (ties by entry).
+    std::vector<Match> every;
+    for (std::size_t e = 0; e < db.entries.size(); ++e)
+        every.push_back({static_cast<std::uint32_t>(e),
+                         chi_squared_distance(*query[0].esf, db.esf.row(e)) +
+                             config.vfh_weight * chi_squared_distance(*query[0].vfh, db.vfh.row(e))});
+    std::stable_sort(every.begin(), every.end(), [](const Match& a, const Match& b) { return a.distance < b.distance; });
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < found.size(); ++i) same += found[i].index == every[i].index;
+    EXPECT_GE(same, 18u) << "the fused search and the brute-force ranking differ beyond rounding ties";
+}
+
+TEST(RetrieveStage, AClusterWithoutAVfhIsRankedByItsEsf) {
+    const ModelDatabase& db = chair_database();
+    ClusterDescriptors sparse = descriptors_of(db, 2);
+    sparse.vfh.reset();
+    const std::vector<ClusterDescriptors> query{sparse};
+    const std::vector<Match> fused = retrieve(db, query, retrieval(8, CandidatePool::all_entries, Ranking::fused))[0];
+    const std::vector<Match> esf = retrieve(db, query, retrieval(8, CandidatePool::all_entries, Ranking::esf))[0];
+    ASSERT_EQ(fused.size(), 8u);
+    for (std::size_t i = 0; i < fused.size(); ++i) {
+        EXPECT_EQ(fused[i].index, esf[i].index);
+        EXPECT_EQ(fused[i].distance, esf[i].distance);
+    }
+    EXPECT_TRUE(retrieve(db, query, retrieval(8, CandidatePool::all_entries, Ranking::vfh))[0].empty());
+    const std::vector<ClusterDescriptors> nothing{ClusterDescriptors{}};
+    EXPECT_TRUE(retrieve(db, nothing, {})[0].empty());
 }
 
 /// A world of one cluster: the full model's own points, seen from where it was acquired.

@@ -8,6 +8,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -54,9 +55,17 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(kFinite & CLI::NonNegativeNumber);
 
     const char* retrieve = "Detector: retrieval";
-    number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest VFHs", retrieve)
+    number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest entries", retrieve)
         ->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{1}, kMaxTopK));
-    number("--max-vfh-distance", c.retrieval.max_vfh_distance, "Candidates farther (chi-squared) are dropped", retrieve)
+    command.add_option("--ranking", c.retrieval.ranking,
+                       "What ranks the entries: fused (ESF + weighted VFH distance), vfh (the paper's) or esf")
+        ->transform(CLI::CheckedTransformer(
+            std::map<std::string, Ranking>{{"fused", Ranking::fused}, {"vfh", Ranking::vfh}, {"esf", Ranking::esf}}))
+        ->default_str(ranking_name(c.retrieval.ranking))
+        ->group(retrieve);
+    number("--vfh-weight", c.retrieval.vfh_weight, "The VFH distance's weight in the fused ranking", retrieve)
+        ->check(kFinite & CLI::PositiveNumber);
+    number("--max-distance", c.retrieval.max_distance, "Candidates farther (the ranking's chi-squared) are dropped", retrieve)
         ->check(CLI::NonNegativeNumber);
 
     const char* align = "Detector: alignment";
@@ -119,6 +128,7 @@ json feature_recipe_json(const FeatureRecipe& recipe) {
              {{"normalize_bins", recipe.vfh.normalize_bins},
               {"normalize_distances", recipe.vfh.normalize_distances},
               {"fill_size_component", recipe.vfh.fill_size_component}}},
+            {"esf", {{"samples", recipe.esf.samples}, {"seed", recipe.esf.seed}}},
             {"min_points", recipe.min_points}};
 }
 
@@ -148,8 +158,9 @@ json detector_config_json(const DetectorConfig& c) {
                 {"max_bottom_above_floor_m", s.prefilter.max_bottom_above_floor}}}}},
             {"retrieval",
              {{"top_k", c.retrieval.top_k},
-              {"max_vfh_distance",
-               std::isfinite(c.retrieval.max_vfh_distance) ? json(c.retrieval.max_vfh_distance) : json(nullptr)},
+              {"ranking", ranking_name(c.retrieval.ranking)},
+              {"vfh_weight", c.retrieval.vfh_weight},
+              {"max_distance", std::isfinite(c.retrieval.max_distance) ? json(c.retrieval.max_distance) : json(nullptr)},
               {"pool", c.retrieval.pool == CandidatePool::all_entries ? "all_entries" : "full_models"}}},
             {"alignment",
              {{"icp_max_distance_m", icp.max_correspondence_distance},

@@ -9,8 +9,9 @@
 //     classes, names, the acquisition sensor's text), full models
 //     (class, viewpoint, point range, object pose if known),
 //     points, entries, point masks (per entry a bit per point of its full model), vfh (rows x
-//     histogram_stride(308) floats, padding zero) and vfh group sums (HistogramMatrixView::
-//     group_sums' layout). Every byte is covered by a checksum or must be zero.
+//     histogram_stride(308) floats, padding zero), vfh group sums (HistogramMatrixView::
+//     group_sums' layout), esf (rows x histogram_stride(640)) and esf group sums. Every byte is
+//     covered by a checksum or must be zero.
 //
 // Because the VFH rows sit 64-byte aligned at their stride, a file read or memory-mapped at a
 // 64-byte aligned address can be searched in place (vfh_in_place + top_k). The parser never
@@ -28,11 +29,12 @@
 
 namespace vpod {
 
-/// 4: the meta section ends with the acquisition sensor's text, and sections are checked with
+/// 5: every entry's ESF (two more sections) and the ESF recipe in the meta section after the
+/// VFH switches; 4: the meta section ends with the acquisition sensor's text, and sections are checked with
 /// section_checksum (byte-wise FNV-1a held loading a library database to 1 GB/s); 3 recorded
 /// the whole feature recipe; 2 added each full model's object pose. Older files are refused
 /// (rebuild them).
-inline constexpr std::uint32_t kDatabaseFormatVersion = 4;
+inline constexpr std::uint32_t kDatabaseFormatVersion = 5;
 
 /// The file's bytes. Throws std::invalid_argument for a database whose parts disagree (a row
 /// count that is not the entry count, an index past its full model's points).
@@ -51,7 +53,7 @@ std::uint64_t fnv1a_64(std::span<const std::byte> bytes);
 std::uint64_t section_checksum(std::span<const std::byte> bytes);
 
 /// Parses a file image; `name` only labels errors. Checks every checksum, bound and index, and
-/// every VFH bin (finite, >= 0). With `content_id`, also returns what identifies the content:
+/// every VFH and ESF bin (finite, >= 0). With `content_id`, also returns what identifies the content:
 /// the section table's checksum, which covers every section's. Throws IoError.
 ModelDatabase decode_database(std::span<const std::byte> image, const std::filesystem::path& name,
                               std::uint64_t* content_id = nullptr);

@@ -2,8 +2,8 @@
 // The VPOD detector (paper IV): each stage a function over plain data in a header of its own,
 // composed by Detector::detect in the order they run:
 //   segment    segmentation.hpp   outliers, voxel grid, floor, Euclidean clusters, prefilter;
-//   describe   features.hpp       each kept cluster's normals and VFH, by the database's recipe;
-//   retrieve   retrieval.hpp      the top-k nearest database VFHs (full and partial models);
+//   describe   features.hpp       each kept cluster's VFH (normals first) and ESF, by the database's recipe;
+//   retrieve   retrieval.hpp      the top-k nearest database entries (full and partial models);
 //   align      verification.hpp   centroids together, bearing matched, ICP, tilt and floor tests;
 //   occlude    verification.hpp   the full model mapped into the scan, what the scene hides removed;
 //   score      verification.hpp   one-way and two-way scores, evidence;
@@ -91,9 +91,11 @@ struct Detection {
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< of the segmented points, world frame
     /// Kept, unless report_prefiltered reports a dropped cluster (which has no candidates).
     PrefilterVerdict prefilter = PrefilterVerdict::Kept;
-    /// The cluster's VFH, the query of the retrieval; nullopt for a cluster too sparse for
-    /// normals (fewer valid normals than the database's min_points).
+    /// The cluster's VFH; nullopt for a cluster too sparse for normals (fewer valid normals than
+    /// the database's min_points).
     std::optional<VfhHistogram> vfh;
+    /// Its ESF; nullopt for fewer points than min_points. With the VFH, the retrieval's query.
+    std::optional<EsfHistogram> esf;
     /// The class of the chosen candidate; nullopt when no candidate was verified.
     std::optional<std::string> object_class;
     /// Index into `candidates` of the chosen verified candidate, or when none was verified the
@@ -154,6 +156,8 @@ public:
 
     const ModelDatabase& database() const noexcept { return database_; }
     const DetectorConfig& config() const noexcept { return config_; }
+    /// The retrieve stage's index over the database (config().retrieval).
+    const RetrievalIndex& retrieval() const noexcept { return *retrieval_; }
 
 private:
     void start();  ///< the constructors' checks
@@ -161,6 +165,7 @@ private:
 
     ModelDatabase database_;
     DetectorConfig config_;
+    std::optional<RetrievalIndex> retrieval_;  ///< built once the config has been checked
     struct Arena;
     std::unique_ptr<Arena> arena_;  ///< a oneTBB arena of config_.threads, when that is > 0
 };

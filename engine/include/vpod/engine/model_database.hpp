@@ -1,7 +1,7 @@
 #pragma once
-// The VFH model database of paper IV-A: every full-model view, plus the partial models made
-// from it by cutting slices off the bottom, the left and the right, so that a cluster of a
-// partly hidden object can still match the piece of the model it shows.
+// The model database of paper IV-A: every full-model view, plus the partial models made from it
+// by cutting slices off the bottom, the left and the right, so that a cluster of a partly hidden
+// object can still match the piece of the model it shows; each described by its VFH and its ESF.
 //
 // Cuts (partial_models): along one axis the points beyond a plane are removed, the plane moved
 // in steps of `step_m` from the model's extreme; the cuts go on while the remaining extent on
@@ -130,12 +130,13 @@ struct ModelEntry {
 };
 
 /// The database: row i of `vfh` is the VFH (config.features, the full model's viewpoint) of
-/// entries[i]. Entries come view by view, each full model before its cuts.
+/// entries[i], row i of `esf` its ESF. Entries come view by view, each full model before its cuts.
 struct ModelDatabase {
     std::vector<std::string> classes;  ///< sorted, unique
     std::vector<FullModel> full_models;
     std::vector<ModelEntry> entries;
     HistogramMatrix vfh{kVfhBins};
+    HistogramMatrix esf{kEsfBins};
     DatabaseConfig config;             ///< what it was built with
     /// The sensor the views were acquired with, as JSON text that the engine keeps but never
     /// reads (the scanner's sensor_to_json and a profile name; `vpod db build` writes the JSON
@@ -154,7 +155,8 @@ struct ModelDatabase {
 
 /// Builds the database from full-model views, in order. Deterministic for any thread count.
 /// A view with fewer than config.features.min_points points (or points with a normal) after
-/// downsampling is skipped and named in skipped_views. Throws std::invalid_argument for a view
+/// downsampling, or no ESF, is skipped and named in skipped_views; a cut without both
+/// descriptors makes no entry. Throws std::invalid_argument for a view
 /// without a class, a class all of whose views are skipped, bad parameters (as partial_models,
 /// validate_feature_recipe), or more than 2^32 - 1 points or entries.
 ModelDatabase build_model_database(std::span<const ModelView> views, const DatabaseConfig& config = {});
