@@ -45,6 +45,41 @@ void count(DetectionCounts& counts, DetectionOutcome outcome) {
     }
 }
 
+/// The query Detector::detect builds (detector.cpp) for the clusters it keeps, here for every
+/// cluster with a descriptor, in detection order. Every retrieval of a record reads these rows,
+/// so a descriptor the detector adds to its query is added here once, to keep the ranks its own.
+HistogramMatrix retrieval_queries(const DetectionResult& result) {
+    HistogramMatrix queries(kVfhBins);
+    for (const Detection& detection : result.detections)
+        if (detection.vfh) queries.append(*detection.vfh);
+    return queries;
+}
+
+/// The detector's own ranking of each query (its retrieval pool) for class_rank: kRankDepth
+/// deep and with no distance limit, so a class beyond the detector's top_k still has a rank.
+std::vector<std::vector<Match>> rank_retrieval(const Detector& detector, const HistogramMatrix& queries) {
+    RetrievalConfig ranking = detector.config().retrieval;
+    ranking.top_k = kRankDepth;
+    ranking.max_vfh_distance = kInfinity;
+    return retrieve(detector.database(), queries, ranking);
+}
+
+void count_candidate_recall(RecallCounts& counts, const ClusterRecord& cluster) {
+    ++counts.clusters;
+    // nearest_full is nullopt exactly when the cluster has no VFH: every database holds full models.
+    counts.no_descriptor += !cluster.nearest_full;
+    for (std::size_t i = 0; i < kRecallDepths.size(); ++i)
+        counts.within[i] += cluster.class_rank && *cluster.class_rank <= kRecallDepths[i];
+}
+
+void add_candidate_recall(CandidateRecall& recall, const ScanRecord& scan) {
+    for (const ClusterRecord& cluster : scan.clusters) {
+        if (!cluster.kept || !cluster.truth.furniture_class) continue;
+        count_candidate_recall(recall.overall, cluster);
+        count_candidate_recall(recall.by_type[cluster.truth.object_type], cluster);
+    }
+}
+
 }  // namespace
 
 bool is_furniture_class(std::string_view object_class) { return object_class == "chair" || object_class == "table"; }
@@ -94,18 +129,26 @@ ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<cons
     return truth;
 }
 
+std::optional<std::uint32_t> class_rank(const ModelDatabase& database, std::span<const Match> ranking,
+                                        std::string_view object_class) {
+    for (std::size_t i = 0; i < ranking.size(); ++i) {
+        const ModelEntry& entry = database.entries[ranking[i].index];
+        if (database.classes[entry.class_id] == object_class) return static_cast<std::uint32_t>(i + 1);
+    }
+    return std::nullopt;
+}
+
 ScanRecord make_scan_record(const Detector& detector, const DetectionResult& result,
                             std::span<const std::uint32_t> labels, std::span<const TruthObject> objects) {
     const ModelDatabase& db = detector.database();
     const auto class_of = [&](std::uint32_t full_model) { return db.classes[db.full_models[full_model].class_id]; };
 
-    // The VFH methods' retrieval (top 1, full models or every entry) for every cluster with a
-    // VFH, the prefilter's drops too: the detector retrieves for kept clusters only.
-    HistogramMatrix queries(kVfhBins);
-    for (const Detection& detection : result.detections)
-        if (detection.vfh) queries.append(*detection.vfh);
+    // The VFH methods' retrieval (top 1, full models or every entry) and the ranking for every
+    // cluster with a VFH, the prefilter's drops too: the detector retrieves for kept clusters only.
+    const HistogramMatrix queries = retrieval_queries(result);
     const std::vector<std::vector<Match>> near_full = retrieve(db, queries, {1, kInfinity, CandidatePool::full_models});
     const std::vector<std::vector<Match>> near_any = retrieve(db, queries, {1, kInfinity, CandidatePool::all_entries});
+    const std::vector<std::vector<Match>> ranked = rank_retrieval(detector, queries);
 
     ScanRecord record;
     std::set<std::uint32_t> in_a_cluster;  // labels: a scan's label values are the file's, any size
@@ -126,6 +169,8 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
                 const Match& m = near_any[query].front();
                 cluster.nearest_any = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
             }
+            if (cluster.truth.furniture_class)
+                cluster.class_rank = class_rank(db, ranked[query], *cluster.truth.furniture_class);
             ++query;
         }
         for (const Candidate& c : detection.candidates) {
@@ -210,6 +255,16 @@ bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
     return std::min(difference, period - difference) <= kFoundYawDeg * std::numbers::pi / 180;
 }
 
+double RecallCounts::recall(std::size_t i) const {
+    return clusters == 0 ? 0.0 : static_cast<double>(within[i]) / static_cast<double>(clusters);
+}
+
+CandidateRecall candidate_recall(std::span<const ScanRecord> scans) {
+    CandidateRecall recall;
+    for (const ScanRecord& scan : scans) add_candidate_recall(recall, scan);
+    return recall;
+}
+
 double ObjectCounts::recall() const {
     return seen == 0 ? 0.0 : static_cast<double>(found) / static_cast<double>(seen);
 }
@@ -262,6 +317,7 @@ RocAccumulator::RocAccumulator(const DecisionRule& detector_rule) {
 
 void RocAccumulator::add(const ScanRecord& scan) {
     ++counts_.scans;
+    add_candidate_recall(counts_.candidate_recall, scan);
     for (const ClusterRecord& cluster : scan.clusters) {
         ++(cluster.truth.furniture_class ? counts_.furniture_clusters : counts_.other_clusters);
         for (std::size_t m = 0; m < kMethods; ++m) {

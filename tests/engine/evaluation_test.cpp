@@ -460,6 +460,74 @@ TEST(ObjectLevel, ShardsInAnyOrderGiveTheObjectLevelOfOneRun) {
     for (const Method m : kObjectLevelMethods) EXPECT_EQ(object_level({scans[2], scans[1], scans[0]}, m), object_level(scans, m));
 }
 
+// ---- candidate recall ----
+
+/// A database of two chair and two table entries (no histograms: class_rank reads classes alone).
+ModelDatabase two_class_database() {
+    ModelDatabase db;
+    db.classes = {"chair", "table"};
+    for (const std::uint32_t class_id : {0u, 0u, 1u, 1u}) {
+        ModelEntry entry;
+        entry.class_id = class_id;
+        db.entries.push_back(entry);
+    }
+    return db;
+}
+
+TEST(ClassRank, IsThePlaceOfTheFirstEntryOfTheClassInTheRanking) {
+    const ModelDatabase db = two_class_database();
+    const std::vector<Match> tables_first{{2, 1.0f}, {3, 1.5f}, {0, 2.0f}, {1, 2.5f}};
+    EXPECT_EQ(class_rank(db, tables_first, "table"), std::optional<std::uint32_t>(1));
+    EXPECT_EQ(class_rank(db, tables_first, "chair"), std::optional<std::uint32_t>(3));
+    const std::vector<Match> tables_only{{3, 0.5f}, {2, 1.0f}};
+    EXPECT_EQ(class_rank(db, tables_only, "chair"), std::nullopt);
+    EXPECT_EQ(class_rank(db, {}, "table"), std::nullopt);
+}
+
+/// A kept furniture cluster of `type` whose class first comes at `rank`; without a VFH when
+/// `described` is false.
+ClusterRecord ranked(const char* type, const char* furniture_class, std::optional<std::uint32_t> rank,
+                     bool described = true) {
+    ClusterRecord cluster = cluster_on(1, type, furniture_class, {});
+    if (described) cluster.nearest_full = cluster.nearest_any = NearestModel{10, furniture_class};
+    cluster.class_rank = rank;
+    return cluster;
+}
+
+std::vector<ScanRecord> ranked_scans() {
+    std::vector<ScanRecord> scans(2);
+    ClusterRecord dropped = ranked("office_chair", "chair", 1);
+    dropped.kept = false;
+    ClusterRecord clutter = cluster_on(7, "box", std::nullopt, {});
+    clutter.nearest_full = clutter.nearest_any = NearestModel{10, "chair"};
+    scans[0].clusters = {ranked("office_chair", "chair", 1),   ranked("office_chair", "chair", 5),
+                         ranked("round_table", "table", 20),   ranked("round_table", "table", std::nullopt, false),
+                         ranked("office_chair", "chair", std::nullopt), std::move(dropped), std::move(clutter)};
+    scans[1].clusters = {ranked("round_table", "table", 32)};
+    return scans;
+}
+
+TEST(CandidateRecall, CountsKeptFurnitureClustersWithinEachDepthOverallAndByType) {
+    const CandidateRecall recall = candidate_recall(ranked_scans());
+    // The dropped chair and the box are not counted; the table without a VFH and the chair
+    // whose class is not among the first 32 are misses at every depth.
+    EXPECT_EQ(recall.overall, (RecallCounts{6, 1, {1, 1, 2, 2, 4}}));
+    EXPECT_EQ(recall.by_type, (std::map<std::string, RecallCounts>{{"office_chair", {3, 0, {1, 1, 2, 2, 2}}},
+                                                                   {"round_table", {3, 1, {0, 0, 0, 0, 2}}}}));
+    EXPECT_DOUBLE_EQ(recall.overall.recall(0), 1.0 / 6);
+    EXPECT_DOUBLE_EQ(recall.overall.recall(4), 4.0 / 6);
+    EXPECT_DOUBLE_EQ(recall.by_type.at("round_table").recall(4), 2.0 / 3);
+    EXPECT_EQ(RecallCounts{}.recall(0), 0.0);
+}
+
+TEST(CandidateRecall, TheAccumulatorsSummaryIsThatOfItsScans) {
+    const std::vector<ScanRecord> scans = ranked_scans();
+    RocAccumulator accumulator;
+    for (const ScanRecord& scan : scans) accumulator.add(scan);
+    EXPECT_EQ(accumulator.summary().candidate_recall, candidate_recall(scans));
+    EXPECT_EQ(accumulator.summary().candidate_recall.overall.clusters, 6u);
+}
+
 // ---- hand-built scenes, detected with the chairs-only database ----
 
 struct Evaluated {
@@ -524,6 +592,24 @@ TEST(EvaluationScenes, ALoneChairIsFoundByEveryMethodWithItsPose) {
         EXPECT_EQ(level.objects, (ObjectCounts{1, 1, 1})) << method_name(m);
         EXPECT_EQ(level.detections.false_furniture(), 0u) << method_name(m);
     }
+}
+
+TEST(EvaluationScenes, TheChairsClassRankIsOneAndATableHasNoneInAChairsOnlyDatabase) {
+    const Evaluated e = evaluate({placed(test::reference_chair(), {2.2f, 0.6f, 0}, 200),
+                                  placed(builtin("round_table"), {2.4f, -1.4f, 0}, 0),
+                                  placed(builtin("board", {{"width", 0.44}, {"height", 0.45}}), {2.0f, 2.2f, 0}, 180)});
+    const ClusterRecord* chair = cluster_of(e.record, 1);
+    const ClusterRecord* table = cluster_of(e.record, 2);
+    const ClusterRecord* board = cluster_of(e.record, 3);
+    ASSERT_NE(chair, nullptr);
+    ASSERT_NE(table, nullptr);
+    ASSERT_NE(board, nullptr);
+    EXPECT_EQ(chair->class_rank, std::optional<std::uint32_t>(1));
+    ASSERT_EQ(table->truth.furniture_class, std::optional<std::string>("table"));
+    ASSERT_TRUE(table->nearest_full.has_value());  // described, and still no table to rank
+    EXPECT_EQ(table->class_rank, std::nullopt);
+    ASSERT_TRUE(board->nearest_full.has_value());
+    EXPECT_EQ(board->class_rank, std::nullopt);  // not furniture
 }
 
 TEST(EvaluationScenes, AChairBehindAWallIsFoundByPartialModelsAndTheWallByNone) {

@@ -39,6 +39,13 @@
 // one that matches no object, judged by its cluster's truth: not furniture (clutter, a wall, the
 // floor, a merged chair and table), the wrong class, or the right class with the pose off.
 // Recall = objects found / objects seen; the chairs and tables never seen are in the total.
+//
+// Candidate recall (CandidateRecall), retrieval measured on its own: a furniture cluster's
+// class_rank is the 1-based place, in the detector's retrieval (its pool, kRankDepth deep, no
+// distance limit), of the first database entry of the cluster's class. recall@k = kept furniture
+// clusters whose class_rank <= k / kept furniture clusters, overall and by the truth object's
+// type. The prefilter's drops are left out (the detector retrieves for none of them); a kept
+// cluster without a VFH is in the total, a miss at every k, and counted apart (no_descriptor).
 
 #include "vpod/engine/decision.hpp"
 #include "vpod/engine/detector.hpp"
@@ -136,6 +143,9 @@ struct ClusterRecord {
     bool kept = false;          ///< the prefilter kept it
     std::optional<NearestModel> nearest_full;  ///< nullopt: no VFH (too sparse for normals)
     std::optional<NearestModel> nearest_any;
+    /// The rule above, for every furniture cluster with a VFH, kept or not; nullopt: no VFH, not
+    /// furniture, or no entry of its class among the first kRankDepth.
+    std::optional<std::uint32_t> class_rank;
     std::vector<CandidateRecord> candidates;   ///< by ascending VFH distance, as the detector's
 };
 
@@ -151,9 +161,17 @@ struct ScanRecord {
     std::vector<TruthFurniture> furniture;  ///< every chair and table of the ground truth, by label
 };
 
+/// How deep class_rank looks: the largest k of candidate recall.
+inline constexpr std::uint32_t kRankDepth = 32;
+
+/// The 1-based place in `ranking` (entries of `database`, nearest first, as retrieve() gives
+/// them) of the first entry of `object_class`; nullopt when none is.
+std::optional<std::uint32_t> class_rank(const ModelDatabase& database, std::span<const Match> ranking,
+                                        std::string_view object_class);
+
 /// The record of one scan: `result` must come from `detector` run with report_prefiltered on
 /// the scan whose label field is `labels`. Computes the nearest full-model and nearest-entry
-/// VFH of every cluster (the detector searches kept clusters only). Throws
+/// VFH and the class_rank of every cluster (the detector searches kept clusters only). Throws
 /// std::invalid_argument when a detection indexes past `labels`.
 ScanRecord make_scan_record(const Detector& detector, const DetectionResult& result,
                             std::span<const std::uint32_t> labels, std::span<const TruthObject> objects);
@@ -249,9 +267,32 @@ struct ObjectLevel {
 /// Methods with an object level: the others have no pose.
 inline constexpr std::array<Method, 2> kObjectLevelMethods{Method::vpod_two_way, Method::vpod};
 
+/// The k of candidate recall, ascending; the last is kRankDepth.
+inline constexpr std::array<std::uint32_t, 5> kRecallDepths{1, 4, 8, 16, kRankDepth};
+
+/// Candidate recall of a set of kept furniture clusters (rule above).
+struct RecallCounts {
+    std::size_t clusters = 0;
+    std::size_t no_descriptor = 0;  ///< of them, without a VFH
+    std::array<std::size_t, kRecallDepths.size()> within{};  ///< of them, class_rank <= kRecallDepths[i]
+    /// within[i] / clusters; 0 when there are none.
+    double recall(std::size_t i) const;
+    bool operator==(const RecallCounts&) const = default;
+};
+
+struct CandidateRecall {
+    RecallCounts overall;
+    std::map<std::string, RecallCounts> by_type;  ///< by ClusterTruth::object_type
+    bool operator==(const CandidateRecall&) const = default;
+};
+
+/// The candidate recall of the scans' kept furniture clusters (rule above).
+CandidateRecall candidate_recall(std::span<const ScanRecord> scans);
+
 struct EvaluationSummary {
     std::array<MethodSummary, kMethods> methods;  ///< indexed by Method
     std::array<ObjectLevel, kMethods> objects;    ///< indexed by Method: kObjectLevelMethods only
+    CandidateRecall candidate_recall;
     std::size_t scans = 0;
     std::size_t furniture_clusters = 0;
     std::size_t other_clusters = 0;
