@@ -18,6 +18,7 @@ ScanRecord sample_record() {
     cluster.kept = true;
     cluster.nearest_full = NearestModel{0.25f, "chair"};
     cluster.nearest_any = NearestModel{0.125f, "table"};
+    cluster.class_rank = 3;
     CandidateRecord table;
     static_cast<CandidateEvidence&>(table) = {0.125f, AlignmentVerdict::aligned, 0.7, 0.25, 300};
     table.object_class = "table";
@@ -46,6 +47,10 @@ TEST(EvalRecord, ALineReadsBackToTheSameRecord) {
     ASSERT_TRUE(read.clusters[0].candidates[1].object_pose.has_value());
     EXPECT_FLOAT_EQ(read.clusters[0].candidates[1].object_pose->position.y(), -2.0f);
     EXPECT_FALSE(read.clusters[1].nearest_full.has_value());
+    EXPECT_EQ(read.clusters[0].class_rank, std::optional<std::uint32_t>(3));
+    EXPECT_EQ(read.clusters[1].class_rank, std::nullopt);
+    EXPECT_EQ(line["clusters"][0]["class_rank"], 3);
+    EXPECT_TRUE(line["clusters"][1]["class_rank"].is_null());
     EXPECT_EQ(read.clusters[0].truth.object_type, "office_chair");
     ASSERT_EQ(read.furniture.size(), 2u);
     EXPECT_EQ(read.furniture[0].object.label, 4u);
@@ -101,11 +106,27 @@ TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
     line["clusters"][0].erase("type");
     EXPECT_EQ(refusal(line), "/clusters/0: missing \"type\"");
     line = good;
+    line["clusters"][0]["class_rank"] = 0;
+    EXPECT_EQ(refusal(line), "/clusters/0/class_rank: not in [1, 32]");
+    line["clusters"][0]["class_rank"] = 33;
+    EXPECT_EQ(refusal(line), "/clusters/0/class_rank: not in [1, 32]");
+    line = good;
+    line["clusters"][1]["class_rank"] = 1;
+    EXPECT_EQ(refusal(line), "/clusters/1/class_rank: a rank for a cluster that is not furniture");
+    line = good;
+    line["clusters"][0].erase("class_rank");
+    EXPECT_EQ(refusal(line), "/clusters/0: missing \"class_rank\"");
+    line = good;
     line.erase("record");  // a line of an older vpod
     EXPECT_NE(refusal(line).find("run the evaluation again"), std::string::npos) << refusal(line);
     line = good;
     line["record"] = 2;  // before the object level's types
-    EXPECT_EQ(refusal(line), "/record: record format 2, this build reads 3 (results of another vpod version: run the "
+    EXPECT_EQ(refusal(line), "/record: record format 2, this build reads 4 (results of another vpod version: run the "
+                             "evaluation again)");
+    line = good;
+    line["record"] = 3;  // before the class ranks: such a line has none to read
+    for (nlohmann::json& cluster : line["clusters"]) cluster.erase("class_rank");
+    EXPECT_EQ(refusal(line), "/record: record format 3, this build reads 4 (results of another vpod version: run the "
                              "evaluation again)");
     EXPECT_EQ(refusal(nlohmann::json::array()), "/: missing \"clusters\"");
     EXPECT_EQ(refusal(good), "");

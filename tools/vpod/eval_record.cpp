@@ -97,6 +97,7 @@ json scan_record_json(const ScanRecord& record) {
                             {"kept", c.kept},
                             {"full", nearest_json(c.nearest_full)},
                             {"any", nearest_json(c.nearest_any)},
+                            {"class_rank", c.class_rank ? json(*c.class_rank) : json(nullptr)},
                             {"candidates", std::move(candidates)}});
     }
     json furniture = json::array();
@@ -137,6 +138,12 @@ ScanRecord scan_record_from_json(const json& line) {
         cluster.kept = r.at("kept").value<bool>(r.get(c, "kept"));
         cluster.nearest_full = nearest_from(r.at("full"), r.get(c, "full"));
         cluster.nearest_any = nearest_from(r.at("any"), r.get(c, "any"));
+        if (const json& rank = r.get(c, "class_rank"); !rank.is_null()) {
+            cluster.class_rank = r.at("class_rank").value<std::uint32_t>(rank);
+            if (*cluster.class_rank < 1 || *cluster.class_rank > kRankDepth)
+                r.at("class_rank").fail("not in [1, " + std::to_string(kRankDepth) + "]");
+            if (!cluster.truth.furniture_class) r.at("class_rank").fail("a rank for a cluster that is not furniture");
+        }
         const Reader candidates = r.at("candidates");
         const json& candidate_list = candidates.array(r.get(c, "candidates"));
         for (std::size_t j = 0; j < candidate_list.size(); ++j) {
