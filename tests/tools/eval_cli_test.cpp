@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -89,6 +90,11 @@ TEST_F(EvalCli, ScoresEachMethodAndWritesEveryOutput) {
             << method;
     }
     EXPECT_EQ(s["furniture_objects"]["total"], 1);
+    // The chair's cluster is the one furniture cluster, and a chairs-only database ranks a chair first.
+    const nlohmann::json all_depths = nlohmann::json::parse(R"({"1": 1.0, "4": 1.0, "8": 1.0, "16": 1.0, "32": 1.0})");
+    const nlohmann::json chair = {{"clusters", 1}, {"no_descriptor", 0}, {"at", all_depths}};
+    EXPECT_EQ(s["candidate_recall"], nlohmann::json({{"depth", 32}, {"clusters", 1}, {"no_descriptor", 0},
+                                                     {"at", all_depths}, {"by_type", {{"four_leg_chair", chair}}}}));
     EXPECT_EQ(lines("all").size(), 2u);
     const std::string csv = slurp(dir_ / "all" / "roc.csv");
     EXPECT_EQ(csv.rfind("method,threshold,true_positives,false_positives,positives,negatives,tpr,fpr\n", 0), 0u);
@@ -106,10 +112,14 @@ TEST_F(EvalCli, ScoresEachMethodAndWritesEveryOutput) {
     EXPECT_NE(slurp(dir_ / "all" / "roc.svg").find("<svg"), std::string::npos);
 }
 
-TEST_F(EvalCli, TheReportAndSummaryLeadWithObjectRecall) {
+TEST_F(EvalCli, TheReportAndSummaryLeadWithObjectRecallThenCandidateRecall) {
     const test::RunResult result = run(eval("all", "--threads 1"));
     ASSERT_EQ(result.status, 0) << result.err;
     EXPECT_NE(result.out.find("vpod_two_way object recall 1.000 (1 of 1 chairs and tables seen), 0.00 false furniture per scan"),
+              std::string::npos)
+        << result.out;
+    EXPECT_NE(result.out.find("candidate recall@1/4/8/16/32: 100.0 % / 100.0 % / 100.0 % / 100.0 % / 100.0 % of 1 "
+                              "furniture clusters (0 without a VFH)\n"),
               std::string::npos)
         << result.out;
     const std::string report = slurp(dir_ / "all" / "report.md");
@@ -124,11 +134,19 @@ TEST_F(EvalCli, TheReportAndSummaryLeadWithObjectRecall) {
     EXPECT_NE(section.find("| vpod_two_way | 100.0 % | 1 / 1 | 0.00 | 0 | 0 | 0 | 0 | 0 |"), std::string::npos) << section;
     EXPECT_NE(section.find("| chair | four_leg_chair | 1 / 1 | 1 / 1 (100.0 %) | 1 / 1 (100.0 %) |"), std::string::npos)
         << section;
-    EXPECT_EQ(report.substr(second + 1).rfind("## Clusters: the paper's ROC", 0), 0u) << report;
-    // summary.json too: the object level is its first key, the paper's ROC after it.
+    const std::size_t third = report.find("\n## ", second + 1);
+    const std::string recall = report.substr(second + 1, third - second);
+    EXPECT_EQ(recall.rfind("## Candidate recall\n", 0), 0u) << report;
+    EXPECT_NE(recall.find("| k | all (1) | four_leg_chair (1) |\n|---|---|---|\n| 1 | 100.0 % | 100.0 % |\n"),
+              std::string::npos)
+        << recall;
+    EXPECT_NE(recall.find("| 32 | 100.0 % | 100.0 % |\n"), std::string::npos) << recall;
+    EXPECT_EQ(report.substr(third + 1).rfind("## Clusters: the paper's ROC", 0), 0u) << report;
+    // summary.json too: the object level is its first key, candidate recall next, the paper's ROC after them.
     const nlohmann::ordered_json s = nlohmann::ordered_json::parse(slurp(dir_ / "all" / "summary.json"));
-    ASSERT_FALSE(s.empty());
+    ASSERT_GE(s.size(), 2u);
     EXPECT_EQ(s.begin().key(), "objects");
+    EXPECT_EQ(std::next(s.begin()).key(), "candidate_recall");
     EXPECT_EQ(s["objects"].begin().key(), "vpod_two_way");
 }
 

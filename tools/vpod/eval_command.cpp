@@ -275,6 +275,9 @@ ordered_json detection_counts_json(const DetectionCounts& counts, std::size_t sc
 /// What holds most of a false detection's cluster, by ObjectLevel::false_furniture_on's key.
 std::string truth_type_name(const std::string& type) { return type.empty() ? "(no object)" : type; }
 
+/// A chair's or table's TruthObject::type, as the report and summary name it.
+std::string object_type_name(const std::string& type) { return type.empty() ? "(unknown)" : type; }
+
 /// The counts of `key` in one of ObjectLevel's maps; zeros when it has none.
 template <class Key, class Counts>
 const Counts& counts_of(const std::map<Key, Counts>& counts, const Key& key) {
@@ -307,7 +310,23 @@ ordered_json object_level_json(const ObjectLevel& level) {
     return result;
 }
 
-/// Object level first (what a user of the detector sees), then the paper's cluster ROC.
+ordered_json recall_counts_json(const RecallCounts& counts) {
+    ordered_json at = ordered_json::object();
+    for (std::size_t i = 0; i < kRecallDepths.size(); ++i)
+        at[std::to_string(kRecallDepths[i])] = rate_json(counts.within[i], counts.clusters);
+    return {{"clusters", counts.clusters}, {"no_descriptor", counts.no_descriptor}, {"at", std::move(at)}};
+}
+
+ordered_json candidate_recall_json(const CandidateRecall& recall) {
+    ordered_json result = {{"depth", kRankDepth}};
+    result.update(recall_counts_json(recall.overall));
+    ordered_json by_type = ordered_json::object();
+    for (const auto& [type, counts] : recall.by_type) by_type[object_type_name(type)] = recall_counts_json(counts);
+    result["by_type"] = std::move(by_type);
+    return result;
+}
+
+/// Object level first (what a user of the detector sees), then candidate recall and the paper's cluster ROC.
 ordered_json summary_json(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
     ordered_json objects = ordered_json::object();
@@ -323,6 +342,7 @@ ordered_json summary_json(const Outcome& outcome, const RunConfig& run) {
                                                                       {"auc", x.auc}};
     }
     return {{"objects", std::move(objects)},
+            {"candidate_recall", candidate_recall_json(s.candidate_recall)},
             {"scans", s.scans},
             {"failed_scans", outcome.failed.size()},
             {"furniture_objects",
@@ -427,7 +447,7 @@ void report_objects(std::ostringstream& r, const EvaluationSummary& s) {
     for (const Method m : kObjectLevelMethods) r << " | " << method_name(m) << " found";
     r << " |\n|---|---|---|---|---|\n";
     for (const auto& [key, counts] : headline.objects_by_type) {
-        r << "| " << key.first << " | " << (key.second.empty() ? "(unknown)" : key.second) << " | "
+        r << "| " << key.first << " | " << object_type_name(key.second) << " | "
           << count_of(counts.seen, counts.total);
         for (const Method m : kObjectLevelMethods)
             r << " | " << found_text(counts_of(s.objects[static_cast<std::size_t>(m)].objects_by_type, key));
@@ -451,6 +471,31 @@ void report_objects(std::ostringstream& r, const EvaluationSummary& s) {
     r << "\n";
 }
 
+/// "41.0 %" of candidate recall at kRecallDepths[depth]; "-" for no cluster.
+std::string recall_text(const RecallCounts& counts, std::size_t depth) {
+    return counts.clusters == 0 ? "-" : percent(counts.recall(depth));
+}
+
+/// Retrieval on its own: verification can only accept a class that retrieval proposes.
+void report_candidate_recall(std::ostringstream& r, const CandidateRecall& recall) {
+    r << "## Candidate recall\n\n"
+      << "Of the " << recall.overall.clusters << " furniture clusters the prefilter kept, the share with an entry of "
+      << "their class among the first k candidates of the detector's retrieval (its pool, no distance limit); a "
+      << "cluster without a VFH (" << recall.overall.no_descriptor << " here) is a miss.\n\n"
+      << "| k | all (" << recall.overall.clusters << ")";
+    for (const auto& [type, counts] : recall.by_type)
+        r << " | " << object_type_name(type) << " (" << counts.clusters << ")";
+    r << " |\n|---|---|";
+    for (std::size_t t = 0; t < recall.by_type.size(); ++t) r << "---|";
+    r << "\n";
+    for (std::size_t i = 0; i < kRecallDepths.size(); ++i) {
+        r << "| " << kRecallDepths[i] << " | " << recall_text(recall.overall, i);
+        for (const auto& [type, counts] : recall.by_type) r << " | " << recall_text(counts, i);
+        r << " |\n";
+    }
+    r << "\n";
+}
+
 std::string report_md(const Outcome& outcome, const RunConfig& run) {
     const EvaluationSummary& s = outcome.summary;
     const auto& m = s.methods;
@@ -462,6 +507,7 @@ std::string report_md(const Outcome& outcome, const RunConfig& run) {
     std::ostringstream r;
     r << "# VPOD evaluation\n\n" << s.scans << " scans (" << outcome.failed.size() << " failed).\n\n";
     report_objects(r, s);
+    report_candidate_recall(r, s.candidate_recall);
     r << "## Clusters: the paper's ROC (V, Fig. 7)\n\n"
       << s.furniture_clusters << " furniture and " << s.other_clusters << " other clusters; " << s.furniture_seen
       << " chairs and tables seen, " << s.furniture_with_own_cluster
@@ -540,6 +586,13 @@ std::size_t write_outputs(const std::vector<fs::path>& results, const fs::path& 
                     std::string(method_name(m)).c_str(), level.objects.recall(), level.objects.found, level.objects.seen,
                     per_scan(level.detections.false_furniture(), level.scans).c_str());
     }
+    std::string depths, rates;
+    for (std::size_t i = 0; i < kRecallDepths.size(); ++i) {
+        depths += (i ? "/" : "") + std::to_string(kRecallDepths[i]);
+        rates += (i ? " / " : "") + recall_text(s.candidate_recall.overall, i);
+    }
+    std::printf("candidate recall@%s: %s of %zu furniture clusters (%zu without a VFH)\n", depths.c_str(),
+                rates.c_str(), s.candidate_recall.overall.clusters, s.candidate_recall.overall.no_descriptor);
     std::printf("%zu scans (%zu failed), %zu furniture / %zu other clusters, best possible TPR %.3f\n", s.scans,
                 outcome.failed.size(), s.furniture_clusters, s.other_clusters, s.max_possible_tpr);
     for (std::size_t m = 0; m < kMethods; ++m)
