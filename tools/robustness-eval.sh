@@ -46,11 +46,13 @@ def percent(rate):
     return "n/a" if rate is None else f"{100 * rate:.1f} %"
 
 header = ["setting", "objects found (two-way)", "objects found (one-way)", "false furniture per scan (two-way)",
-          "chairs found", "tables found", "seen / total", "cluster TPR two-way", "FPR there"]
+          "chairs found", "tables found", "seen / total", "cluster TPR two-way", "FPR there", "candidate recall@8",
+          "candidate recall@32"]
 table = []
 for name, s in rows:
     two, one = s["objects"]["vpod_two_way"], s["objects"]["vpod"]
     m = s["methods"]["vpod_two_way"]
+    recall_at = s["candidate_recall"]["at"]
     per_scan = two["false_furniture_per_scan"]
     table.append([name,
                   f'{two["found"]} ({percent(two["recall"])})',
@@ -59,7 +61,8 @@ for name, s in rows:
                   f'{two["by_class"]["chair"]["found"]} / {two["by_class"]["chair"]["seen"]}',
                   f'{two["by_class"]["table"]["found"]} / {two["by_class"]["table"]["seen"]}',
                   f'{two["seen"]} / {two["total"]}',
-                  percent(m["best_tpr"]), percent(m["fpr_at_best_tpr"])])
+                  percent(m["best_tpr"]), percent(m["fpr_at_best_tpr"]),
+                  percent(recall_at["8"]), percent(recall_at["32"])])
 with open(f"{out}/robustness.csv", "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(header)
