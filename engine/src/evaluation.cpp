@@ -45,6 +45,31 @@ void count(DetectionCounts& counts, DetectionOutcome outcome) {
     }
 }
 
+/// The query Detector::detect builds (detector.cpp) for the clusters it keeps, here for every
+/// cluster, in detection order. Every retrieval of a record reads these, so a descriptor the
+/// detector adds to its query is added here once, to keep the ranks its own.
+std::vector<ClusterDescriptors> retrieval_queries(const DetectionResult& result) {
+    std::vector<ClusterDescriptors> queries;
+    for (const Detection& detection : result.detections) queries.push_back({detection.vfh, detection.esf});
+    return queries;
+}
+
+void count_candidate_recall(RecallCounts& counts, const ClusterRecord& cluster) {
+    ++counts.clusters;
+    // nearest_full is nullopt exactly when the cluster has no VFH: every database holds full models.
+    counts.no_descriptor += !cluster.nearest_full;
+    for (std::size_t i = 0; i < kRecallDepths.size(); ++i)
+        counts.within[i] += cluster.class_rank && *cluster.class_rank <= kRecallDepths[i];
+}
+
+void add_candidate_recall(CandidateRecall& recall, const ScanRecord& scan) {
+    for (const ClusterRecord& cluster : scan.clusters) {
+        if (!cluster.kept || !cluster.truth.furniture_class) continue;
+        count_candidate_recall(recall.overall, cluster);
+        count_candidate_recall(recall.by_type[cluster.truth.object_type], cluster);
+    }
+}
+
 }  // namespace
 
 bool is_furniture_class(std::string_view object_class) { return object_class == "chair" || object_class == "table"; }
@@ -94,16 +119,23 @@ ClusterTruth cluster_truth(std::span<const std::uint32_t> points, std::span<cons
     return truth;
 }
 
+std::optional<std::uint32_t> class_rank(const ModelDatabase& database, std::span<const Match> ranking,
+                                        std::string_view object_class) {
+    for (std::size_t i = 0; i < ranking.size(); ++i) {
+        const ModelEntry& entry = database.entries[ranking[i].index];
+        if (database.classes[entry.class_id] == object_class) return static_cast<std::uint32_t>(i + 1);
+    }
+    return std::nullopt;
+}
+
 ScanRecord make_scan_record(const Detector& detector, const DetectionResult& result,
                             std::span<const std::uint32_t> labels, std::span<const TruthObject> objects) {
     const ModelDatabase& db = detector.database();
     const auto class_of = [&](std::uint32_t full_model) { return db.classes[db.full_models[full_model].class_id]; };
 
-    // The VFH methods' retrieval (top 1, full models or every entry) for every cluster with a
-    // VFH, the prefilter's drops too: the detector retrieves for kept clusters only.
-    std::vector<ClusterDescriptors> queries;
-    for (const Detection& detection : result.detections)
-        if (detection.vfh) queries.push_back({detection.vfh, std::nullopt});
+    // The VFH methods' retrieval (top 1, full models or every entry) and the detector's ranking
+    // for every cluster, the prefilter's drops too: the detector retrieves for kept clusters only.
+    const std::vector<ClusterDescriptors> queries = retrieval_queries(result);
     const auto nearest_vfh = [&](CandidatePool pool) {
         RetrievalConfig config;
         config.top_k = 1;
@@ -113,28 +145,27 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
     };
     const std::vector<std::vector<Match>> near_full = nearest_vfh(CandidatePool::full_models);
     const std::vector<std::vector<Match>> near_any = nearest_vfh(CandidatePool::all_entries);
+    const std::vector<std::vector<Match>> ranked = detector.retrieval().search(queries, kRankDepth);
 
     ScanRecord record;
     std::set<std::uint32_t> in_a_cluster;  // labels: a scan's label values are the file's, any size
-    std::size_t query = 0;
-    for (const Detection& detection : result.detections) {
+    for (std::size_t d = 0; d < result.detections.size(); ++d) {
+        const Detection& detection = result.detections[d];
         ClusterRecord cluster;
         cluster.cluster = detection.cluster;
         cluster.points = static_cast<std::uint32_t>(detection.points.size());
         cluster.truth = cluster_truth(detection.points, labels, objects);
         cluster.kept = detection.prefilter == PrefilterVerdict::Kept;
         for (std::uint32_t i : detection.points) in_a_cluster.insert(labels[i]);
-        if (detection.vfh) {
-            if (!near_full[query].empty()) {
-                const Match& m = near_full[query].front();
-                cluster.nearest_full = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
-            }
-            if (!near_any[query].empty()) {
-                const Match& m = near_any[query].front();
-                cluster.nearest_any = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
-            }
-            ++query;
+        if (!near_full[d].empty()) {
+            const Match& m = near_full[d].front();
+            cluster.nearest_full = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
         }
+        if (!near_any[d].empty()) {
+            const Match& m = near_any[d].front();
+            cluster.nearest_any = NearestModel{m.distance, class_of(db.entries[m.index].full_model)};
+        }
+        if (cluster.truth.furniture_class) cluster.class_rank = class_rank(db, ranked[d], *cluster.truth.furniture_class);
         for (const Candidate& c : detection.candidates) {
             CandidateRecord candidate;
             static_cast<CandidateEvidence&>(candidate) = c;
@@ -217,6 +248,16 @@ bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
     return std::min(difference, period - difference) <= kFoundYawDeg * std::numbers::pi / 180;
 }
 
+double RecallCounts::recall(std::size_t i) const {
+    return clusters == 0 ? 0.0 : static_cast<double>(within[i]) / static_cast<double>(clusters);
+}
+
+CandidateRecall candidate_recall(std::span<const ScanRecord> scans) {
+    CandidateRecall recall;
+    for (const ScanRecord& scan : scans) add_candidate_recall(recall, scan);
+    return recall;
+}
+
 double ObjectCounts::recall() const {
     return seen == 0 ? 0.0 : static_cast<double>(found) / static_cast<double>(seen);
 }
@@ -269,6 +310,7 @@ RocAccumulator::RocAccumulator(const DecisionRule& detector_rule) {
 
 void RocAccumulator::add(const ScanRecord& scan) {
     ++counts_.scans;
+    add_candidate_recall(counts_.candidate_recall, scan);
     for (const ClusterRecord& cluster : scan.clusters) {
         ++(cluster.truth.furniture_class ? counts_.furniture_clusters : counts_.other_clusters);
         for (std::size_t m = 0; m < kMethods; ++m) {
