@@ -61,8 +61,10 @@ TEST(Esf, IsADistributionOverItsBins) {
         EXPECT_GE(bin, 0.0f);
     }
     EXPECT_NEAR(std::accumulate(h->begin(), h->end(), 0.0), 1.0, 1e-5);
-    // A3 and D3 out of the first 192 + 192 bins, D2 and the ratios in the rest: all used.
-    for (std::size_t first : {0u, 3u, 6u, 9u}) EXPECT_GT(block_mass(*h, first) + block_mass(*h, first + 1), 0.0f);
+    // A3, D3 and D2 (three blocks each) and the ratios (one): every function has mass.
+    for (std::size_t first : {0u, 3u, 6u})
+        EXPECT_GT(block_mass(*h, first) + block_mass(*h, first + 1) + block_mass(*h, first + 2), 0.0f) << first;
+    EXPECT_GT(block_mass(*h, 9), 0.0f);
 }
 
 TEST(Esf, RepeatsForASeedAndVariesOnlyByNoiseAcrossSeeds) {
