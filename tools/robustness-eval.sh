@@ -4,14 +4,16 @@
 # (robustness.md and robustness.csv in OUT_DIR). The database is acquired once, with the default
 # sensor, so each row shows what a sensor unlike the database's costs. A benchmark, not a test:
 # about a minute per setting on 2 cores.
-# Usage: tools/robustness-eval.sh [BUILD_DIR] [OUT_DIR] [SCENES_DIR] [THREADS]
-#   (defaults: build, BUILD_DIR/robustness, data/office30, 0 = all cores)
+# Usage: tools/robustness-eval.sh [BUILD_DIR] [OUT_DIR] [SCENES_DIR] [THREADS] [EVAL OPTION...]
+#   (defaults: build, BUILD_DIR/robustness, data/office30, 0 = all cores); further arguments go
+#   to every `vpod eval`, e.g. --ranking vfh for the paper's retrieval as a baseline
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-"$root/build"}
 out=${2:-"$build/robustness"}
 scenes=${3:-"$root/data/office30"}
 threads=${4:-0}
+eval_options=("${@:5}")
 vpod="$build/tools/vpod"
 [ -x "$vpod" ] || bash "$root/tools/build.sh" "$build" -DVPOD_BUILD_TESTS=OFF -DVPOD_BUILD_BENCH=OFF
 mkdir -p "$out"
@@ -30,7 +32,7 @@ for setting in "${settings[@]}"; do
   read -r name profile height <<< "$setting"
   echo "== $name" >&2
   "$vpod" eval --scenes "$scenes" --db "$db" --out "$out/$name" --threads "$threads" --overwrite \
-    --sensor "$profile" ${height:+--sensor-height "$height"} > "$out/$name.log"
+    --sensor "$profile" ${height:+--sensor-height "$height"} "${eval_options[@]}" > "$out/$name.log"
 done
 
 python3 - "$out" "$db" "$scenes" "${settings[@]}" <<'PY'

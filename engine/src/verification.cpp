@@ -106,9 +106,10 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
     const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
     const Eigen::Vector3f cluster_ray = cluster.centroid - w.viewpoint;
     const float yaw = std::atan2(cluster_ray.y(), cluster_ray.x()) - std::atan2(model_ray.y(), model_ray.x());
-    const Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) *
-                                    Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
-                                    Eigen::Translation3f(-entry.centroid);
+    Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
+                              Eigen::Translation3f(-entry.centroid);
+    // Planar ICP never changes the height: the model's floor goes on the scan's (both z = 0).
+    if (config.icp.motion == IcpMotion::planar) initial.translation().z() = 0;
     const IcpResult icp = align_icp(database.entry_points(entry_index), *cluster.icp_target, initial.matrix(), config.icp);
 
     Alignment alignment;

@@ -65,18 +65,27 @@ Pairs correspond(const std::vector<Eigen::Vector3f>& source, const PointIndex& t
     return pairs;
 }
 
-/// The rigid motion minimising the pairs' squared distances (Kabsch: H = sum (a - ā)(b - b̄)^T
-/// = U S V^T, R = V diag(1, 1, det(V U^T)) U^T, t = b̄ - R ā).
-Eigen::Matrix4d rigid_fit(const Pairs& pairs) {
+/// The motion of the allowed kind minimising the pairs' squared distances, from H = sum (a - ā)
+/// (b - b̄)^T. Rigid (Kabsch): H = U S V^T, R = V diag(1, 1, det(V U^T)) U^T. Upright: the turn
+/// about z by atan2(H01 - H10, H00 + H11), which maximises the horizontal part of the trace.
+/// Either way t = b̄ - R ā; planar keeps only its horizontal part, which for a turn about z is
+/// still the best shift.
+Eigen::Matrix4d fit_motion(const Pairs& pairs, IcpMotion kind) {
     const double n = pairs.count;
     const Eigen::Vector3d a = pairs.source_sum / n, b = pairs.target_sum / n;
     const Eigen::Matrix3d h = pairs.cross - n * a * b.transpose();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
     Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();
-    motion.topLeftCorner<3, 3>() = svd.matrixV() * d * svd.matrixU().transpose();
+    if (kind != IcpMotion::rigid) {
+        const double yaw = std::atan2(h(0, 1) - h(1, 0), h(0, 0) + h(1, 1));
+        motion.topLeftCorner<3, 3>() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    } else {
+        const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+        d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+        motion.topLeftCorner<3, 3>() = svd.matrixV() * d * svd.matrixU().transpose();
+    }
     motion.topRightCorner<3, 1>() = b - motion.topLeftCorner<3, 3>() * a;
+    if (kind == IcpMotion::planar) motion(2, 3) = 0;
     return motion;
 }
 
@@ -146,7 +155,7 @@ IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen:
                                       : static_cast<float>(std::sqrt(pairs.squared_error / pairs.count));
         result.converged = small_step;
         if (fine && (small_step || result.iterations == params.max_iterations || pairs.count < 3)) break;
-        const Eigen::Matrix4d motion = rigid_fit(pairs);
+        const Eigen::Matrix4d motion = fit_motion(pairs, params.motion);
         transform = motion * transform;
         ++result.iterations;
         const double scale = fine ? 1 : kCoarseFactor;
@@ -154,6 +163,15 @@ IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen:
                      rotation_angle_deg(motion.topLeftCorner<3, 3>()) < scale * params.rotation_epsilon_deg;
     }
     return result;
+}
+
+const char* icp_motion_name(IcpMotion motion) {
+    switch (motion) {
+        case IcpMotion::rigid: return "rigid";
+        case IcpMotion::upright: return "upright";
+        case IcpMotion::planar: return "planar";
+    }
+    return "?";
 }
 
 double tilt_from_upright_deg(const Eigen::Matrix3f& rotation) {

@@ -62,6 +62,34 @@ TEST_F(MilkCarton, RecoversAKnownRigidTransformFromTheCentroidAlignment) {
     EXPECT_LE(result.iterations, 50u);
 }
 
+TEST_F(MilkCarton, UprightAndPlanarMotionsRecoverATurnAboutZAndNeverTilt) {
+    // Moved by a turn about z and a shift: upright ICP undoes both, planar all but the height.
+    const Eigen::Matrix4f moved = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
+    const Points source = transformed(target, moved);
+    const PointIndex index(target);
+    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
+    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const Eigen::Matrix4f expected = moved.inverse();
+    for (const IcpMotion motion : {IcpMotion::upright, IcpMotion::planar}) {
+        SCOPED_TRACE(icp_motion_name(motion));
+        const IcpResult result =
+            align_icp(source, index, initial, {.max_correspondence_distance = 0.05f, .motion = motion});
+        EXPECT_LT(rotation_error_deg(result.transform, expected), 0.05);
+        EXPECT_LT(tilt_from_upright_deg(result.transform.topLeftCorner<3, 3>()), 1e-4);
+        EXPECT_LT((result.transform.topLeftCorner<2, 4>().rightCols<1>() - expected.topLeftCorner<2, 4>().rightCols<1>()).norm(),
+                  5e-4f);
+        // Planar keeps the initial height; upright finds it.
+        EXPECT_NEAR(result.transform(2, 3), motion == IcpMotion::planar ? initial(2, 3) : expected(2, 3), 5e-4f);
+    }
+    // Pulled towards a tilt, upright motion stays upright where rigid motion follows.
+    const Points tipped = transformed(target, rigid({1, 0, 0}, 8.0, {0, 0, 0}));
+    const IcpResult rigid_fit = align_icp(tipped, index, Eigen::Matrix4f::Identity(), {.max_correspondence_distance = 0.05f});
+    const IcpResult upright_fit = align_icp(tipped, index, Eigen::Matrix4f::Identity(),
+                                            {.max_correspondence_distance = 0.05f, .motion = IcpMotion::upright});
+    EXPECT_GT(tilt_from_upright_deg(rigid_fit.transform.topLeftCorner<3, 3>()), 7.0);
+    EXPECT_LT(tilt_from_upright_deg(upright_fit.transform.topLeftCorner<3, 3>()), 1e-4);
+}
+
 TEST_F(MilkCarton, IdentityIsAFixedPoint) {
     const PointIndex index(target);
     const IcpResult result = align_icp(target, index);

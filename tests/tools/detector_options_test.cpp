@@ -138,7 +138,7 @@ TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
 
 TEST_F(DetectorOptionsCli, ResumeAndMergeRefuseResultsOfAnotherConfiguration) {
     ASSERT_EQ(run(eval("a", "--shard 0/2")).status, 0);
-    ASSERT_EQ(run(eval("b", "--shard 1/2 --min-score 0.5")).status, 0);
+    ASSERT_EQ(run(eval("b", "--shard 1/2 --min-score 0.4")).status, 0);
     // Merge: the shards were run with different options.
     test::RunResult merged = run("eval merge " + (dir_ / "a").string() + " " + (dir_ / "b").string() + " --out " +
                                  (dir_ / "m").string());

@@ -80,6 +80,13 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(CLI::Range(3, 1000000));
     number("--icp-coarse-points", icp.coarse_source_points, "Of those, the points of ICP's coarse phase", align)
         ->check(whole_number<std::uint32_t>())->check(CLI::Range(3, 1000000));
+    command.add_option("--icp-motion", icp.motion,
+                       "What an ICP update may move: planar (a turn about z, a horizontal shift), upright (and a "
+                       "vertical shift) or rigid")
+        ->transform(CLI::CheckedTransformer(std::map<std::string, IcpMotion>{
+            {"planar", IcpMotion::planar}, {"upright", IcpMotion::upright}, {"rigid", IcpMotion::rigid}}))
+        ->default_str(icp_motion_name(icp.motion))
+        ->group(align);
     number("--max-tilt-deg", c.verification.alignment.max_tilt_deg, "Candidates tilted further from upright are rejected",
            align)
         ->check(kFinite & CLI::Range(0.0, 180.0));
@@ -169,6 +176,7 @@ json detector_config_json(const DetectorConfig& c) {
               {"icp_rotation_epsilon_deg", icp.rotation_epsilon_deg},
               {"icp_points", icp.max_source_points},
               {"icp_coarse_points", icp.coarse_source_points},
+              {"icp_motion", icp_motion_name(icp.motion)},
               {"max_tilt_deg", c.verification.alignment.max_tilt_deg},
               {"max_floor_offset_m", c.verification.alignment.max_floor_offset}}},
             {"occlusion",

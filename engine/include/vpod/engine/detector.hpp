@@ -52,9 +52,10 @@ struct DetectorConfig {
     }();
     RetrievalConfig retrieval;
     VerificationConfig verification;
-    /// On data/office30 with the default database (furniture types it has never seen) 0.6 / 0.5
-    /// verify 12 of 129 pieces and no clutter; 0.5 / 0.4 verify 19 and one plant pot; 0.75 / 0.6
-    /// verify none.
+    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP), objects
+    /// found / false furniture over its 30 scans, one-way / two-way thresholds: 0.6 / 0.5 33 / 9,
+    /// 0.5 / 0.45 42 / 12 (the default), 0.45 / 0.4 43 / 13, 0.3 / 0.4 48 / 21. Most false
+    /// furniture there is real furniture of the right class placed more than 15 cm or 20 deg off.
     DecisionRule decision;
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.

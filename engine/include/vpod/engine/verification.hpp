@@ -27,11 +27,17 @@ namespace vpod {
 struct AlignmentConfig {
     /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
     /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
-    /// verified pieces are the same as with 1,000 points.
+    /// verified pieces are the same as with 1,000 points. Upright motion (a turn about z and a
+    /// shift): with free rotations 325 of the 727 right-class candidates on office30-tune came
+    /// out tilted past max_tilt_deg, pulled over by a partial view's one-sided pairs; upright,
+    /// none can tilt, and 33 objects are found instead of 30 at the same false furniture.
+    /// Planar motion (no vertical shift either) found 18: the library's furniture is not the
+    /// scenes' height, and the shift lets a model's top meet the scan's.
     IcpParams icp = [] {
         IcpParams params;
         params.max_source_points = 400;
         params.coarse_source_points = 100;
+        params.motion = IcpMotion::upright;
         return params;
     }();
     /// A result whose rotation tips the model's up axis further than this is rejected

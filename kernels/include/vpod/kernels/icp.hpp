@@ -48,6 +48,20 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+/// The motions an update may make.
+enum class IcpMotion : std::uint8_t {
+    rigid,    ///< any rotation and translation (Kabsch)
+    /// A turn about the vertical z axis and any translation: an upright source stays upright,
+    /// as furniture on a level floor does, whatever the pairs of a partial view pull towards.
+    upright,
+    /// A turn about z and a horizontal shift: the source also keeps its height (furniture on the
+    /// same floor as its model).
+    planar,
+};
+
+/// "rigid", "upright", "planar".
+const char* icp_motion_name(IcpMotion motion);
+
 struct IcpParams {
     /// Pairs farther apart than this (metres) are not correspondences; must be > 0. It must
     /// cover the centroid alignment's error, and it also bounds every search (hence the speed).
@@ -68,6 +82,7 @@ struct IcpParams {
     /// of them to convergence. Most iterations close the initial gap, which a quarter of the
     /// points close as well. >= max_source_points turns the coarse phase off; must be >= 3.
     std::uint32_t coarse_source_points = 250;
+    IcpMotion motion = IcpMotion::rigid;
 };
 
 struct IcpResult {
