@@ -10,7 +10,7 @@ namespace {
 constexpr std::array<std::string_view, 4> kAlignmentNames{"aligned", "icp_failed", "tilted", "off_floor"};
 
 double rank(const CandidateEvidence& c, const DecisionRule& rule) {
-    if (!rule.verify) return -static_cast<double>(c.vfh_distance);
+    if (!rule.verify) return -static_cast<double>(c.retrieval_distance);
     return rule.use_two_way_score ? c.score * c.two_way_score : c.score;
 }
 
@@ -71,10 +71,10 @@ bool ranks_before(const CandidateEvidence& a, std::size_t ia, const CandidateEvi
     return ra != rb ? ra > rb : ia < ib;
 }
 
-Decision decide(std::span<const CandidateEvidence> candidates, const DecisionRule& rule, float max_vfh_distance) {
+Decision decide(std::span<const CandidateEvidence> candidates, const DecisionRule& rule, float max_distance) {
     Decision decision;
     for (std::size_t i = 0; i < candidates.size(); ++i) {
-        if (!(candidates[i].vfh_distance <= max_vfh_distance)) continue;
+        if (!(candidates[i].retrieval_distance <= max_distance)) continue;
         if (!decision.best || ranks_before(candidates[i], i, candidates[*decision.best], *decision.best, rule))
             decision.best = i;
     }

@@ -25,7 +25,7 @@ std::pair<int, int> outcome(const ClusterTruth& truth, const std::optional<std::
 /// Candidates of each record pool nearest first, as make_scan_record leaves them.
 CandidateRecord nearest_candidate(const NearestModel& nearest) {
     CandidateRecord candidate;
-    candidate.vfh_distance = nearest.distance;
+    candidate.retrieval_distance = nearest.distance;
     candidate.object_class = nearest.object_class;
     return candidate;
 }
@@ -323,15 +323,15 @@ void RocAccumulator::add(const ScanRecord& scan) {
             std::vector<std::size_t> order(candidates.size());
             for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
             std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-                return candidates[a].vfh_distance < candidates[b].vfh_distance;
+                return candidates[a].retrieval_distance < candidates[b].retrieval_distance;
             });
             std::optional<std::size_t> best;
             std::pair<int, int> before{0, 0};
             for (std::size_t k = 0; k < order.size(); ++k) {
                 const std::size_t i = order[k];
                 if (!best || ranks_before(candidates[i], i, candidates[*best], *best, method.rule)) best = i;
-                const float distance = candidates[i].vfh_distance;
-                if (k + 1 < order.size() && candidates[order[k + 1]].vfh_distance == distance) continue;
+                const float distance = candidates[i].retrieval_distance;
+                if (k + 1 < order.size() && candidates[order[k + 1]].retrieval_distance == distance) continue;
                 const bool chosen = judge(candidates[*best], method.rule) == CandidateVerdict::verified;
                 const std::pair<int, int> now =
                     outcome(cluster.truth, chosen ? std::optional<std::string>(candidates[*best].object_class) : std::nullopt);

@@ -152,7 +152,7 @@ Candidate verify_candidate(const ModelDatabase& database, const Match& match, co
     Candidate candidate;
     candidate.entry = match.index;
     candidate.full_model = database.entries.at(match.index).full_model;
-    candidate.vfh_distance = match.distance;
+    candidate.retrieval_distance = match.distance;
 
     Clock::time_point t = Clock::now();
     const Alignment alignment = align_candidate(database, match.index, world, c);

@@ -470,7 +470,7 @@ TEST_F(DbCommand, DetectWritesOneEntryPerKeptClusterWithTheDocumentedFields) {
     ASSERT_EQ(result["detections"].size(), 2u);
     std::vector<bool> claimed(static_cast<std::size_t>(scan.points.cols()), false);
     for (const nlohmann::json& detection : result["detections"]) {
-        for (const char* key : {"cluster", "class", "model", "pose", "score", "two_way_score", "vfh_distance",
+        for (const char* key : {"cluster", "class", "model", "pose", "score", "two_way_score", "retrieval_distance",
                                 "unoccluded_points", "points"})
             EXPECT_TRUE(detection.contains(key)) << key;
         EXPECT_TRUE(detection["class"].is_null() || detection["class"] == "chair") << detection["class"];

@@ -199,7 +199,7 @@ void expect_same(const DetectionResult& a, const DetectionResult& b) {
         ASSERT_EQ(x.candidates.size(), y.candidates.size());
         for (std::size_t c = 0; c < x.candidates.size(); ++c) {
             EXPECT_EQ(x.candidates[c].entry, y.candidates[c].entry);
-            EXPECT_EQ(x.candidates[c].vfh_distance, y.candidates[c].vfh_distance);
+            EXPECT_EQ(x.candidates[c].retrieval_distance, y.candidates[c].retrieval_distance);
             EXPECT_EQ(x.candidates[c].pose, y.candidates[c].pose);
             EXPECT_EQ(x.candidates[c].score, y.candidates[c].score);
             EXPECT_EQ(x.candidates[c].two_way_score, y.candidates[c].two_way_score);

@@ -63,7 +63,7 @@ ClusterRecord make_cluster(std::optional<std::string> truth, bool kept, std::opt
 CandidateRecord candidate(float distance, const char* object_class, bool one_way, bool two_way, double score,
                           double two_way_score) {
     CandidateRecord c;
-    c.vfh_distance = distance;
+    c.retrieval_distance = distance;
     c.object_class = object_class;
     c.alignment = one_way ? AlignmentVerdict::aligned : AlignmentVerdict::tilted;
     c.score = score;
@@ -201,7 +201,7 @@ TEST(RocAccumulator, EveryVertexCountsWhatClassifyGivesAtItsThreshold) {
                                            0.6 + 0.1 * rank(random), two_way_score));
         }
         std::sort(candidates.begin(), candidates.end(),
-                  [](const CandidateRecord& a, const CandidateRecord& b) { return a.vfh_distance < b.vfh_distance; });
+                  [](const CandidateRecord& a, const CandidateRecord& b) { return a.retrieval_distance < b.retrieval_distance; });
         scan.clusters.push_back(make_cluster(c % 4 == 3 ? std::nullopt : std::optional<std::string>(classes[c % 2]),
                                              c % 5 != 0, std::nullopt, std::nullopt, std::move(candidates)));
     }

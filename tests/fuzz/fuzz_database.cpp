@@ -10,7 +10,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     try {
         const vpod::ModelDatabase database = vpod::decode_database({reinterpret_cast<const std::byte*>(data), size}, "fuzz.vpod");
-        if (database.vfh.rows() != database.entries.size()) __builtin_trap();
+        if (database.vfh.rows() != database.entries.size() || database.esf.rows() != database.entries.size())
+            __builtin_trap();
     } catch (const vpod::IoError&) {
     }
     return 0;

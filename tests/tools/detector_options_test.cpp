@@ -120,7 +120,7 @@ TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
     for (const json& detection : out.at("detections")) {
         ASSERT_EQ(detection.at("explain").size(), detection.at("candidates").get<std::size_t>());
         for (const json& candidate : detection.at("explain")) {
-            for (const char* key : {"model", "model_id", "class", "entry", "cut", "cut_m", "vfh_distance", "pose", "tilt_deg",
+            for (const char* key : {"model", "model_id", "class", "entry", "cut", "cut_m", "retrieval_distance", "pose", "tilt_deg",
                                     "floor_offset_m", "alignment", "score", "two_way_score", "unoccluded_points", "verdict"})
                 EXPECT_TRUE(candidate.contains(key)) << key;
             verified = verified || candidate.at("verdict") == "verified";
@@ -184,7 +184,8 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
     const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
     for (const std::string bad : {"--top-k 0", "--top-k 100000", "--min-score 1.5", "--score-radius 0",
                                   "--score-radius nan", "--ground-z nan", "--max-tilt-deg 200", "--occlusion-cone-deg 0",
-                                  "--threads -1", "--icp-points 2", "--max-vfh-distance -1"}) {
+                                  "--threads -1", "--icp-points 2", "--max-distance -1", "--vfh-weight 0",
+                                  "--ranking best", "--icp-motion free"}) {
         const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
         EXPECT_EQ(result.status, 1) << bad;
         const std::string option = bad.substr(0, bad.find(' '));

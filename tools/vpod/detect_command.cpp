@@ -188,7 +188,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             if (entry.kind != CutKind::full) model += " " + std::string(cut_kind_name(entry.kind));
             std::snprintf(score, sizeof score, "%.2f", best->score);
             std::snprintf(two_way, sizeof two_way, "%.2f", best->two_way_score);
-            std::snprintf(vfh, sizeof vfh, "%.0f", static_cast<double>(best->vfh_distance));
+            std::snprintf(vfh, sizeof vfh, "%.0f", static_cast<double>(best->retrieval_distance));
         }
         const std::string found_class = detection.object_class.value_or("-");
         const ClusterOutcome outcome = cluster_outcome(truth_of_cluster, detection.object_class);

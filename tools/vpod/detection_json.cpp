@@ -19,7 +19,7 @@ json candidate_json(const ModelDatabase& database, const Candidate& candidate) {
             {"entry", candidate.entry},
             {"cut", cut_kind_name(entry.kind)},
             {"cut_m", entry.cut_m},
-            {"vfh_distance", candidate.vfh_distance},
+            {"retrieval_distance", candidate.retrieval_distance},
             {"pose", matrix_json(candidate.pose)},
             {"tilt_deg", candidate.tilt_deg},
             {"floor_offset_m", candidate.floor_offset},
@@ -34,7 +34,7 @@ json detection_json(const ModelDatabase& database, const Detection& detection, b
     json item = {{"cluster", detection.cluster},
                  {"class", detection.object_class ? json(*detection.object_class) : json(nullptr)}};
     static constexpr const char* kBestFields[] = {"model", "model_id", "entry", "cut", "cut_m", "pose", "score",
-                                                  "two_way_score", "vfh_distance", "unoccluded_points", "verdict"};
+                                                  "two_way_score", "retrieval_distance", "unoccluded_points", "verdict"};
     const Candidate* best = detection.best_candidate();
     const json described = best ? candidate_json(database, *best) : json::object();
     for (const char* key : kBestFields) item[key] = best ? described[key] : json(nullptr);

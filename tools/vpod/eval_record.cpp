@@ -85,7 +85,7 @@ json scan_record_json(const ScanRecord& record) {
             const json pose = k.object_pose ? json::array({k.object_pose->position.x(), k.object_pose->position.y(),
                                                            k.object_pose->position.z(), k.object_pose->yaw_rad})
                                             : json(nullptr);
-            candidates.push_back({k.vfh_distance, k.object_class, alignment_verdict_name(k.alignment), k.score,
+            candidates.push_back({k.retrieval_distance, k.object_class, alignment_verdict_name(k.alignment), k.score,
                                   k.two_way_score, k.unoccluded_points, pose});
         }
         clusters.push_back({{"cluster", c.cluster},
@@ -150,7 +150,7 @@ ScanRecord scan_record_from_json(const json& line) {
             const Reader k = candidates.at(j);
             const json& item = candidate_list[j];
             CandidateRecord candidate;
-            candidate.vfh_distance = k.at(0).distance(k.get(item, 0));
+            candidate.retrieval_distance = k.at(0).distance(k.get(item, 0));
             candidate.object_class = k.at(1).value<std::string>(k.get(item, 1));
             const std::optional<AlignmentVerdict> alignment =
                 alignment_verdict_from_name(k.at(2).value<std::string>(k.get(item, 2)));

@@ -24,7 +24,7 @@ enum class AlignmentVerdict : std::uint8_t {
 /// measured. Scores are plain fractions (over the unoccluded model points and the cluster's
 /// points); how much evidence is enough is the rule's.
 struct CandidateEvidence {
-    float vfh_distance = 0;  ///< chi-squared distance of the entry's VFH to the cluster's
+    float retrieval_distance = 0;  ///< the retrieval ranking's chi-squared distance of the entry to the cluster
     AlignmentVerdict alignment = AlignmentVerdict::icp_failed;
     double score = 0;          ///< one-way: unoccluded model points with a scan point near
     double two_way_score = 0;  ///< cluster points with an unoccluded model point near
@@ -71,7 +71,7 @@ void validate_decision_rule(const DecisionRule& rule);
 CandidateVerdict judge(const CandidateEvidence& candidate, const DecisionRule& rule);
 
 /// How candidates are ordered: verified before rejected, then by rank (score x two-way score
-/// with the two-way score in use, the score alone without; -vfh_distance when !rule.verify),
+/// with the two-way score in use, the score alone without; -retrieval_distance when !rule.verify),
 /// the earlier (nearer VFH) winning ties. Whether `a` (at index ia) goes before `b` (at ib).
 bool ranks_before(const CandidateEvidence& a, std::size_t ia, const CandidateEvidence& b, std::size_t ib,
                   const DecisionRule& rule);
@@ -85,8 +85,8 @@ struct Decision {
 };
 
 /// The decision over a cluster's candidates (indices into `candidates`), among those with
-/// vfh_distance <= max_vfh_distance (the evaluation's threshold sweep).
+/// retrieval_distance <= max_distance (the evaluation's threshold sweep).
 Decision decide(std::span<const CandidateEvidence> candidates, const DecisionRule& rule,
-                float max_vfh_distance = std::numeric_limits<float>::infinity());
+                float max_distance = std::numeric_limits<float>::infinity());
 
 }  // namespace vpod

@@ -103,7 +103,7 @@ struct Detection {
     /// best rejected one; nullopt when the cluster had no candidate (no VFH within the distance
     /// threshold, or a cluster too sparse for normals).
     std::optional<std::size_t> best;
-    /// Every candidate tried, by ascending VFH distance.
+    /// Every candidate tried, by ascending retrieval distance.
     std::vector<Candidate> candidates;
 
     const Candidate* best_candidate() const { return best ? &candidates[*best] : nullptr; }

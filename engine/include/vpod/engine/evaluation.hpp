@@ -1,6 +1,7 @@
 #pragma once
 // The paper's evaluation (V, Fig. 7): every cluster of a scan scored against its ground truth,
-// for five classifiers swept over the VFH distance threshold.
+// for five classifiers swept over the retrieval distance threshold (the VFH distance for the
+// paper's VFH methods and with --ranking vfh).
 //
 // Ground truth of a cluster (cluster_truth): the object holding the most of its input points
 // (the scan's label field; label 0, the floor, is an object like any other, ties go to the
@@ -10,7 +11,7 @@
 // that holds most of it, or, when neither does, non-furniture: calling it a chair is then a
 // false positive, and neither object has a cluster of its own (the paper's clustering error).
 //
-// Methods (the class a cluster gets at VFH threshold t; a distance d is within t when d <= t),
+// Methods (the class a cluster gets at threshold t; a distance d is within t when d <= t),
 // each a configuration of the detector's own stages (MethodConfig): which candidates retrieval
 // proposes, whether the prefilter applies, and the decision rule (decision.hpp) that picks one:
 //   vfh_full            every cluster: the class of the nearest full-model VFH, if within t;
@@ -147,7 +148,7 @@ struct ClusterRecord {
     /// The rule above, for every furniture cluster, kept or not; nullopt: not furniture, no
     /// descriptor the ranking can use, or no entry of its class among the first kRankDepth.
     std::optional<std::uint32_t> class_rank;
-    std::vector<CandidateRecord> candidates;   ///< by ascending VFH distance, as the detector's
+    std::vector<CandidateRecord> candidates;   ///< by ascending retrieval distance, as the detector's
 };
 
 /// A chair or table of the ground truth.
@@ -202,7 +203,7 @@ struct MethodConfig {
 /// thresholds) with the two-way score off (vpod) or on (vpod_two_way).
 MethodConfig method_config(Method method, const DecisionRule& detector_rule = {});
 
-/// The candidates a pool holds for the cluster, by ascending VFH distance.
+/// The candidates a pool holds for the cluster, by ascending retrieval distance.
 std::vector<CandidateRecord> pool_candidates(const ClusterRecord& cluster, RecordPool pool);
 
 /// The class `method` gives the cluster at threshold t; nullopt for none.
