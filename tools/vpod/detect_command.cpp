@@ -164,7 +164,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
     }
     const std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
     std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
-                "model (cut)", "score", "2-way", "vfh", "xy err", "outcome");
+                "model (cut)", "score", "2-way", "dist", "xy err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
     int true_positives = 0, false_positives = 0, wrong_class = 0;
     for (const Detection& detection : result.detections) {
@@ -181,14 +181,15 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
         }
         const Candidate* best = detection.best_candidate();
         std::string model = "-";
-        char score[16] = "-", two_way[16] = "-", vfh[16] = "-", error[16] = "-";
+        char score[16] = "-", two_way[16] = "-", distance[16] = "-", error[16] = "-";
         if (best) {
             const ModelEntry& entry = detector.database().entries[best->entry];
             model = detector.database().full_models[best->full_model].name;
             if (entry.kind != CutKind::full) model += " " + std::string(cut_kind_name(entry.kind));
             std::snprintf(score, sizeof score, "%.2f", best->score);
             std::snprintf(two_way, sizeof two_way, "%.2f", best->two_way_score);
-            std::snprintf(vfh, sizeof vfh, "%.0f", static_cast<double>(best->retrieval_distance));
+            // The fused distance is about 1 (the VFH's alone about 100): two decimals serve both.
+            std::snprintf(distance, sizeof distance, "%.2f", static_cast<double>(best->retrieval_distance));
         }
         const std::string found_class = detection.object_class.value_or("-");
         const ClusterOutcome outcome = cluster_outcome(truth_of_cluster, detection.object_class);
@@ -212,7 +213,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::true_negative: break;
         }
         std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
-                    truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, vfh, error,
+                    truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, distance, error,
                     std::string(cluster_outcome_text(outcome)).c_str());
     }
     int furniture_count = 0;
