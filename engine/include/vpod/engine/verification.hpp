@@ -32,11 +32,14 @@ struct AlignmentConfig {
     /// out tilted past max_tilt_deg, pulled over by a partial view's one-sided pairs; upright,
     /// none can tilt, and 33 objects are found instead of 30 at the same false furniture.
     /// Planar motion (no vertical shift either) found 18: the library's furniture is not the
-    /// scenes' height, and the shift lets a model's top meet the scan's.
+    /// scenes' height, and the shift lets a model's top meet the scan's. At most 20 updates
+    /// (IcpParams: 50): the last ones creep by fractions of a millimetre; on office30-tune 41
+    /// objects are found with 10 false furniture against 42 and 12, at 55 % of ICP's time.
     IcpParams icp = [] {
         IcpParams params;
         params.max_source_points = 400;
         params.coarse_source_points = 100;
+        params.max_iterations = 20;
         params.motion = IcpMotion::upright;
         return params;
     }();
