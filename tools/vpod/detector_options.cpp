@@ -8,7 +8,6 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -59,8 +58,7 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{1}, kMaxTopK));
     command.add_option("--ranking", c.retrieval.ranking,
                        "What ranks the entries: fused (ESF + weighted VFH distance), vfh (the paper's) or esf")
-        ->transform(CLI::CheckedTransformer(
-            std::map<std::string, Ranking>{{"fused", Ranking::fused}, {"vfh", Ranking::vfh}, {"esf", Ranking::esf}}))
+        ->transform(choices({Ranking::fused, Ranking::vfh, Ranking::esf}, ranking_name))
         ->default_str(ranking_name(c.retrieval.ranking))
         ->group(retrieve);
     number("--vfh-weight", c.retrieval.vfh_weight, "The VFH distance's weight in the fused ranking", retrieve)
@@ -83,8 +81,7 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
     command.add_option("--icp-motion", icp.motion,
                        "What an ICP update may move: planar (a turn about z, a horizontal shift), upright (and a "
                        "vertical shift) or rigid")
-        ->transform(CLI::CheckedTransformer(std::map<std::string, IcpMotion>{
-            {"planar", IcpMotion::planar}, {"upright", IcpMotion::upright}, {"rigid", IcpMotion::rigid}}))
+        ->transform(choices({IcpMotion::planar, IcpMotion::upright, IcpMotion::rigid}, icp_motion_name))
         ->default_str(icp_motion_name(icp.motion))
         ->group(align);
     number("--max-tilt-deg", c.verification.alignment.max_tilt_deg, "Candidates tilted further from upright are rejected",

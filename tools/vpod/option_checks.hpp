@@ -8,7 +8,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
+#include <map>
 #include <string>
 
 namespace vpod::cli {
@@ -42,6 +44,21 @@ CLI::Validator whole_number() {
             return {};
         },
         "UINT", "whole number");
+}
+
+/// An enum option's transformer: each value under the name the library gives it (`name_of`), so
+/// the CLI spells no name a second time, and the help lists those names.
+template <class Enum, class NameOf>
+CLI::CheckedTransformer choices(std::initializer_list<Enum> values, NameOf name_of) {
+    std::map<std::string, Enum> named;
+    std::string listed;
+    for (const Enum value : values) {
+        named.emplace(name_of(value), value);
+        listed += (listed.empty() ? "" : "|") + std::string(name_of(value));
+    }
+    CLI::CheckedTransformer transformer(named);
+    transformer.description(listed);
+    return transformer;
 }
 
 }  // namespace vpod::cli

@@ -35,7 +35,7 @@ enum class CandidatePool : std::uint8_t {
     full_models,  ///< the full models alone (CutKind::full)
 };
 
-enum class Ranking : std::uint8_t { fused, vfh, esf };
+enum class Ranking { fused, vfh, esf };
 
 /// "fused", "vfh", "esf".
 const char* ranking_name(Ranking ranking);

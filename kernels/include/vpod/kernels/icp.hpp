@@ -49,7 +49,7 @@ private:
 };
 
 /// The motions an update may make.
-enum class IcpMotion : std::uint8_t {
+enum class IcpMotion {
     rigid,    ///< any rotation and translation (Kabsch)
     /// A turn about the vertical z axis and any translation: an upright source stays upright,
     /// as furniture on a level floor does, whatever the pairs of a partial view pull towards.
