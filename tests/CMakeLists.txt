@@ -53,3 +53,6 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME tools_real_scans
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_scans_test.sh $<TARGET_FILE:vpod> ${VPOD_DATA_DIR})
 endif()
+
+add_test(NAME tools_default_db
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/default_db_test.sh $<TARGET_FILE:vpod> ${PROJECT_SOURCE_DIR})

@@ -10,9 +10,17 @@ vpod=$1
 out=$2
 shift 2
 mkdir -p "$out"
-# Every input of either object set: the specs, the meshes they read, the program and the options.
-stamp=$( (cat "$vpod" "$root"/data/library/*.json "$root"/data/reference/*.json "$root"/data/meshes/*; echo "$*") |
-  sha256sum | cut -c1-16)
+# Every input of the object set: the specs, the meshes they read, the program and the options; with
+# --objects DIR also every file in DIR (a spec there may read a mesh elsewhere: keep such meshes in DIR).
+inputs=("$vpod" "$root"/data/library/*.json "$root"/data/reference/*.json "$root"/data/meshes/*)
+args=("$@")
+for ((i = 0; i < ${#args[@]}; ++i)); do
+  case ${args[i]} in
+    --objects) [ $((i + 1)) -lt ${#args[@]} ] && [ -d "${args[i + 1]}" ] && inputs+=("${args[i + 1]}"/*) ;;
+    --objects=*) [ -d "${args[i]#--objects=}" ] && inputs+=("${args[i]#--objects=}"/*) ;;
+  esac
+done
+stamp=$( (for f in "${inputs[@]}"; do [ -f "$f" ] && cat "$f"; done; echo "$*") | sha256sum | cut -c1-16)
 db="$out/default-$stamp.vpod"
 if "$vpod" db info "$db" > /dev/null 2>&1; then
   echo "model database: $db (cached)" >&2
