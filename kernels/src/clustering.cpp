@@ -148,10 +148,6 @@ struct CellGrid {
     std::vector<std::uint32_t> cell_of_point;  // kNoCell for invalid points
 };
 
-/// Points in one cell beyond which the exact copies among them are collapsed: a surface at any
-/// density a laser reaches leaves far fewer in a cell of the tolerance / sqrt(3).
-constexpr std::uint32_t kCrowdedCell = 1024;
-
 CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
     const std::size_t n = static_cast<std::size_t>(points.cols());
     Eigen::Array3d lowest = Eigen::Array3d::Constant(std::numeric_limits<double>::infinity());
@@ -198,11 +194,11 @@ CellGrid bin_points(const Points& points, double cell_size, CellTable& table) {
     // Only a crowded cell can make the link tests quadratic, and only exact copies crowd a cell
     // of tolerance / sqrt(3) that much, so the search for them runs only then. A copy left out
     // has a smaller-index first copy in its cell, so the cells' numbering stays as it is.
-    if (!counts.empty() && *std::max_element(counts.begin(), counts.end()) > kCrowdedCell) {
+    if (!counts.empty() && *std::max_element(counts.begin(), counts.end()) > detail::kCrowdedCell) {
         // Copies share a cell, so only the crowded cells' points need looking at.
         std::vector<std::uint32_t> crowded;
         for (std::size_t i = 0; i < n; ++i)
-            if (point_keys[i] != kEmptyKey && counts[grid.cell_of_point[i]] > kCrowdedCell)
+            if (point_keys[i] != kEmptyKey && counts[grid.cell_of_point[i]] > detail::kCrowdedCell)
                 crowded.push_back(static_cast<std::uint32_t>(i));
         for (const auto& [position, leader] : detail::cap_duplicates(points, crowded, 1).left_out) {
             point_keys[crowded[position]] = kEmptyKey;

@@ -9,11 +9,17 @@
 
 #include "vpod/kernels/types.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <utility>
 #include <vector>
 
 namespace vpod::detail {
+
+/// Points in one search cell (about the search radius across) beyond which a neighbourhood
+/// search collapses the exact copies among them first: a surface at any density a laser reaches
+/// leaves far fewer there, so only duplicates make a cell this crowded.
+inline constexpr std::size_t kCrowdedCell = 1024;
 
 /// All empty when no coordinate has more than `cap` copies (the usual case): then every entry
 /// is searched as it is.

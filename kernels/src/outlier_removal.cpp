@@ -20,10 +20,6 @@
 namespace vpod {
 namespace {
 
-/// Points in one cell of about r beyond which the exact copies among them are collapsed: a
-/// surface at any density a laser reaches leaves far fewer there.
-constexpr std::size_t kCrowdedCell = 1024;
-
 constexpr std::size_t kGrain = 1024;
 constexpr std::size_t kCellGrain = 32;
 
@@ -124,7 +120,7 @@ Indices radius_outlier_removal(const Points& points, const RadiusOutlierParams& 
     std::optional<detail::CellGrid> grid = detail::build_cell_grid(points, ids, edge);
     bool crowded = !grid;
     for (std::size_t c = 0; grid && !crowded && c + 1 < grid->cell_starts.size(); ++c)
-        crowded = grid->cell_starts[c + 1] - grid->cell_starts[c] > kCrowdedCell;
+        crowded = grid->cell_starts[c + 1] - grid->cell_starts[c] > detail::kCrowdedCell;
     const detail::DuplicateCopies copies = crowded ? detail::cap_duplicates(points, ids, 1) : detail::DuplicateCopies{};
     const bool collapsed = !copies.left_out.empty();
     std::vector<std::uint32_t> distinct, copies_of_column;
