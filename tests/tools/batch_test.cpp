@@ -95,6 +95,13 @@ TEST_F(Batch, ListsADirectoryByExtensionSorted) {
     EXPECT_TRUE(vpod::cli::list_directory(dir_, {".obj"}).empty());
 }
 
+TEST(BatchItem, ASceneFileIsAJsonOfAnyCaseAndAScanAnythingElse) {
+    for (const char* name : {"office.json", "OFFICE.JSON", "office.Json", "sub/office.json"})
+        EXPECT_TRUE((BatchItem{name, name}.is_scene_file())) << name;
+    for (const char* name : {"office.pcd", "office.PLY", "office.json.pcd", "json"})
+        EXPECT_FALSE((BatchItem{name, name}.is_scene_file())) << name;
+}
+
 TEST_F(Batch, ListingAMissingDirectoryNamesIt) {
     try {
         vpod::cli::list_directory(dir_ / "nowhere", {".pcd"});

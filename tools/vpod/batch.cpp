@@ -163,6 +163,8 @@ private:
 
 }  // namespace
 
+bool BatchItem::is_scene_file() const { return lower(path.extension().string()) == ".json"; }
+
 std::vector<BatchItem> list_directory(const fs::path& dir, const std::vector<std::string>& suffixes,
                                       const std::vector<std::string>& excluded_suffixes) {
     std::error_code error;

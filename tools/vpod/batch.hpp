@@ -26,6 +26,9 @@ struct BatchItem {
     std::string key;
     /// Where to read it.
     std::filesystem::path path;
+
+    /// A scene file (.json, any case) to scan in memory, rather than a scan to read.
+    bool is_scene_file() const;
 };
 
 /// The regular files directly in `dir` whose name ends with one of `suffixes` (".pcd", ".ply",

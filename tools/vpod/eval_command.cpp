@@ -633,7 +633,7 @@ void run_eval(const EvalOptions& options) {
     items = shard_slice(items, shard);
     if (options.sensor.chosen())
         for (const BatchItem& item : items)
-            if (item.path.extension() != ".json" && item.path.extension() != ".JSON")
+            if (!item.is_scene_file())
                 throw CLI::ValidationError("--sensor", "applies to scene files only, and " + item.path.string() +
                                                            " is a scan");
 
@@ -669,7 +669,7 @@ void run_eval(const EvalOptions& options) {
     std::vector<NamedPath> inputs{{"--db", options.db}, {"--manifest", options.manifest}}, written;
     for (const BatchItem& item : items) {
         inputs.push_back({"scan", item.path});
-        if (item.path.extension() != ".json") inputs.push_back({"ground truth", ground_truth_path(item.path)});
+        if (!item.is_scene_file()) inputs.push_back({"ground truth", ground_truth_path(item.path)});
     }
     for (const std::string& name : outputs) written.push_back({"--out", out / name});
     check_output_paths(inputs, written);
@@ -693,9 +693,8 @@ void run_eval(const EvalOptions& options) {
 
     const auto start = std::chrono::steady_clock::now();
     const WorkFunction work = [&](const BatchItem& item) {
-        const std::string extension = item.path.extension().string();
-        TruthScan scan = extension == ".json" || extension == ".JSON" ? scan_scene_file(item.path, options.sensor)
-                                                                      : read_scan_file(item.path, options.read);
+        TruthScan scan = item.is_scene_file() ? scan_scene_file(item.path, options.sensor)
+                                              : read_scan_file(item.path, options.read);
         const PreparedScan prepared = prepare_input(options.input, scan.cloud, viewpoint_pose(scan.cloud), item.path.string());
         for (TruthObject& object : scan.objects)
             object.pose = floor_pose(prepared.input_to_world * Eigen::Translation3f(object.pose.position) *
