@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The robustness benchmark: the default model database evaluated on the 30 office scenes scanned
 # by each sensor profile and height, one `vpod eval` per setting, gathered into one table
-# (robustness.md and robustness.csv in OUT_DIR). The database is acquired once, with the default
-# sensor, so each row shows what a sensor unlike the database's costs. A benchmark, not a test:
-# about a minute per setting on 2 cores.
+# (robustness.md and robustness.csv in OUT_DIR). The default database is acquired with the default
+# sensor, so each row shows what a sensor unlike the database's costs; each other setting is
+# evaluated again with the library acquired by its own sensor and height (`db build --default
+# --sensor P --sensor-height H`, the "matched" rows), which is what a user of that sensor builds.
+# A benchmark, not a test: about a minute per evaluation and per database on 2 cores.
 # Usage: tools/robustness-eval.sh [BUILD_DIR] [OUT_DIR] [SCENES_DIR] [THREADS] [EVAL OPTION...]
 #   (defaults: build, BUILD_DIR/robustness, data/office30, 0 = all cores); further arguments go
 #   to every `vpod eval`, e.g. --ranking vfh for the paper's retrieval as a baseline
@@ -20,43 +22,54 @@ mkdir -p "$out"
 
 db=$(bash "$root/tools/default-db.sh" "$vpod" "$out")
 
-# name, profile, sensor height in metres (empty: the profile's own)
+# name, profile, sensor height in metres ("-": the profile's own), and "default" for the default
+# database's own sensor (no matched row)
 settings=(
-  "ptu-hokuyo-1.50 ptu-hokuyo 1.5"
+  "ptu-hokuyo-1.50 ptu-hokuyo 1.5 default"
   "ptu-hokuyo-1.27 ptu-hokuyo 1.27"
   "ptu-hokuyo-1.00 ptu-hokuyo 1.0"
-  "sparse-360 sparse-360 "
-  "kinect kinect "
+  "sparse-360 sparse-360 -"
+  "kinect kinect -"
 )
+runs=()
 for setting in "${settings[@]}"; do
-  read -r name profile height <<< "$setting"
+  read -r name profile height own <<< "$setting"
+  [ "$height" = "-" ] && height=""
+  sensor=(--sensor "$profile" ${height:+--sensor-height "$height"})
   echo "== $name" >&2
   "$vpod" eval --scenes "$scenes" --db "$db" --out "$out/$name" --threads "$threads" --overwrite \
-    --sensor "$profile" ${height:+--sensor-height "$height"} "${eval_options[@]}" > "$out/$name.log"
+    "${sensor[@]}" "${eval_options[@]}" > "$out/$name.log"
+  runs+=("$name default")
+  [ "${own:-}" = "default" ] && continue
+  echo "== $name, the library acquired with this sensor" >&2
+  matched_db=$(bash "$root/tools/default-db.sh" "$vpod" "$out/databases" "${sensor[@]}")
+  "$vpod" eval --scenes "$scenes" --db "$matched_db" --out "$out/$name-matched" --threads "$threads" --overwrite \
+    "${sensor[@]}" "${eval_options[@]}" > "$out/$name-matched.log"
+  runs+=("$name-matched matched")
 done
 
-python3 - "$out" "$db" "$scenes" "${settings[@]}" <<'PY'
+python3 - "$out" "$db" "$scenes" "${runs[@]}" <<'PY'
 import csv, json, sys
-out, db, scenes, settings = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
+out, db, scenes, runs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
 rows = []
-for setting in settings:
-    name = setting.split()[0]
-    summary = json.load(open(f"{out}/{name}/summary.json"))
-    rows.append((name, summary))
+for run in runs:
+    folder, database = run.split()
+    summary = json.load(open(f"{out}/{folder}/summary.json"))
+    rows.append((folder.removesuffix("-matched"), database, summary))
 
 def percent(rate):
     return "n/a" if rate is None else f"{100 * rate:.1f} %"
 
-header = ["setting", "objects found (two-way)", "objects found (one-way)", "false furniture per scan (two-way)",
+header = ["setting", "database", "objects found (two-way)", "objects found (one-way)", "false furniture per scan (two-way)",
           "chairs found", "tables found", "seen / total", "cluster TPR two-way", "FPR there", "candidate recall@8",
           "candidate recall@32"]
 table = []
-for name, s in rows:
+for name, database, s in rows:
     two, one = s["objects"]["vpod_two_way"], s["objects"]["vpod"]
     m = s["methods"]["vpod_two_way"]
     recall_at = s["candidate_recall"]["at"]
     per_scan = two["false_furniture_per_scan"]
-    table.append([name,
+    table.append([name, database,
                   f'{two["found"]} ({percent(two["recall"])})',
                   f'{one["found"]} ({percent(one["recall"])})',
                   "n/a" if per_scan is None else f'{per_scan:.2f} ({two["false_furniture"]})',
@@ -69,7 +82,7 @@ with open(f"{out}/robustness.csv", "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(header)
     w.writerows(table)
-lines = [f"Database `{db}`, scenes `{scenes}`.", "",
+lines = [f"Default database `{db}` (matched: the library acquired with the row's sensor), scenes `{scenes}`.", "",
          "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 lines += ["| " + " | ".join(r) + " |" for r in table]
 open(f"{out}/robustness.md", "w").write("\n".join(lines) + "\n")

@@ -194,5 +194,29 @@ TEST_F(SensorOptions, EvalRefusesASensorForScansItDoesNotMake) {
     EXPECT_NE(result.err.find("a.pcd is a scan"), std::string::npos) << result.err;
 }
 
+TEST_F(SensorOptions, AScanSensorUnlikeTheDatabasesIsNamedWithTheDatabaseToBuild) {
+    // As `db build --default` records it: the acquisition sensor's keys and its profile.
+    const auto record = [](const std::string& profile, float height) {
+        scanner::SensorModel sensor;
+        sensor.position.z() = height;
+        return nlohmann::json{{"sensor", scanner::sensor_to_json(sensor)}, {"profile", profile}}.dump();
+    };
+    const std::string laser = record("ptu-hokuyo", 1.5f);
+
+    const std::string kinect = sensor_mismatch(parsed({"--sensor", "kinect"}), laser);
+    EXPECT_NE(kinect.find("made with kinect at 1.35 m"), std::string::npos) << kinect;
+    EXPECT_NE(kinect.find("acquired with ptu-hokuyo at 1.50 m"), std::string::npos) << kinect;
+    EXPECT_NE(kinect.find("vpod db build --default --sensor kinect --sensor-height 1.35"), std::string::npos) << kinect;
+
+    const std::string lower = sensor_mismatch(parsed({"--sensor-height", "1.0"}), laser);
+    EXPECT_NE(lower.find("--sensor ptu-hokuyo --sensor-height 1.00"), std::string::npos) << lower;
+
+    EXPECT_EQ(sensor_mismatch(parsed({"--sensor", "ptu-hokuyo"}), laser), "");
+    EXPECT_EQ(sensor_mismatch(parsed({"--sensor-height", "1.54"}), laser), "") << "within 5 cm";
+    EXPECT_EQ(sensor_mismatch(parsed({"--sensor", "kinect"}), record("kinect", 1.34f)), "");
+    EXPECT_EQ(sensor_mismatch(parsed({}), laser), "") << "scene files' own sensors are not compared";
+    EXPECT_EQ(sensor_mismatch(parsed({"--sensor", "kinect"}), "unknown"), "") << "a database that names no sensor";
+}
+
 }  // namespace
 }  // namespace vpod::cli

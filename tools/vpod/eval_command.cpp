@@ -639,6 +639,8 @@ void run_eval(const EvalOptions& options) {
 
     std::uint64_t database_id = 0;
     ModelDatabase database = load_database(options.db, &database_id);
+    if (const std::string mismatch = sensor_mismatch(options.sensor, database.acquisition_sensor); !mismatch.empty())
+        std::fprintf(stderr, "vpod: warning: %s\n", mismatch.c_str());
     DetectorConfig config = detector_config(options.detector, database);
     config.report_prefiltered = true;
     const std::size_t threads = config.threads;  // the batch's workers; each detect runs in their arena

@@ -6,6 +6,8 @@
 #include "vpod/scanner/scene.hpp"
 #include "vpod/scanner/sensor_profiles.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <system_error>
@@ -81,6 +83,32 @@ scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::Se
     if (choice.height) sensor.position.z() = *choice.height;
     scanner::validate(sensor);
     return sensor;
+}
+
+std::string sensor_mismatch(const SensorChoice& choice, const std::string& database_sensor) {
+    constexpr float kHeightTolerance = 0.05f;
+    if (!choice.chosen()) return {};
+    const nlohmann::json record = nlohmann::json::parse(database_sensor, nullptr, false);
+    if (!record.is_object() || !record.contains("sensor")) return {};
+    const nlohmann::json position = record["sensor"].value("position", nlohmann::json());
+    if (!position.is_array() || position.size() != 3 || !position[2].is_number()) return {};
+    const float database_height = position[2].get<float>();
+    const std::string database_profile = record.value("profile", std::string());
+    const float height = chosen_sensor(choice, scanner::SensorModel{}).position.z();
+    const std::string profile = chosen_profile(choice);
+    const bool other_profile = !profile.empty() && !database_profile.empty() && profile != database_profile;
+    if (!other_profile && std::abs(height - database_height) < kHeightTolerance) return {};
+    const auto described = [](const std::string& name, float metres) {
+        char text[64];
+        std::snprintf(text, sizeof text, " at %.2f m", static_cast<double>(metres));
+        return (name.empty() ? std::string("a sensor file's sensor") : name) + text;
+    };
+    char height_option[64];
+    std::snprintf(height_option, sizeof height_option, " --sensor-height %.2f", static_cast<double>(height));
+    return "the scans are made with " + described(choice.sensor.empty() ? profile : choice.sensor, height) +
+           " and the database was acquired with " + described(database_profile, database_height) +
+           ": a database acquired with the scans' sensor (vpod db build --default --sensor " +
+           (choice.sensor.empty() ? profile : choice.sensor) + height_option + ") finds more of their furniture";
 }
 
 nlohmann::json sensor_choice_json(const SensorChoice& choice) {

@@ -48,6 +48,12 @@ scanner::SensorModel chosen_acquisition_sensor(const SensorChoice& choice, std::
 /// acquisition sensor.
 std::string chosen_profile(const SensorChoice& choice);
 
+/// When scans made with `choice` differ from the sensor a database acquired its models with
+/// (`database_sensor`: ModelDatabase::acquisition_sensor) by profile or by 5 cm or more of
+/// height, a warning that says so and how to build a database for the scans' sensor; else
+/// empty, as it is when nothing is chosen or the record names no sensor (an older database).
+std::string sensor_mismatch(const SensorChoice& choice, const std::string& database_sensor);
+
 /// The choice as a run records it (null when nothing is chosen): {"sensor": the chosen model's
 /// keys, pose aside (null with only --sensor-height: the scene's), "height_m": the height}.
 nlohmann::json sensor_choice_json(const SensorChoice& choice);
