@@ -436,8 +436,11 @@ TEST_F(DbCommand, DefaultBuildsTheChosenLibraryObjectsAndRecordsItsSensor) {
     const std::string sparse = (dir_ / "sparse.vpod").string();
     ASSERT_EQ(run("db build --default --types stool --sensor sparse-360 --sensor-height 1.1 --out " + sparse, &out, &err), 0)
         << err;
-    // 1 deg steps leave too few points on a stool far away: those views are skipped and named.
-    EXPECT_NE(err.find("too sparse for the feature recipe: stool_d"), std::string::npos) << err;
+    // 1 deg steps leave too few points on a stool far away: those views are skipped, counted per
+    // object with their distances.
+    EXPECT_NE(err.find("too sparse for the feature recipe: stool: "), std::string::npos) << err;
+    EXPECT_NE(err.find(" views at "), std::string::npos) << err;
+    EXPECT_EQ(err.find("stool_d"), std::string::npos) << err;
     ASSERT_EQ(run("db info --json " + sparse, &out, &err), 0) << err;
     const nlohmann::json sparse_sensor = nlohmann::json::parse(out)["sensor"];
     EXPECT_EQ(sparse_sensor["profile"], "sparse-360") << sparse_sensor;

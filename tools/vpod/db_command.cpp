@@ -85,6 +85,47 @@ nlohmann::json sensor_record(const nlohmann::json& sensor, const std::string& pr
 
 const nlohmann::json kUnknownSensor = "unknown";
 
+/// The skipped views, as a line a reader can take in: `vpod acquire`'s views (OBJECT_dCCC_rDDDD)
+/// counted per object with their distance range ("stool: 16 views at 2.59-3.37 m"), any other
+/// names listed, the first 10 of them.
+std::string skipped_summary(const std::vector<std::string>& views) {
+    struct Object {
+        std::size_t views = 0;
+        int nearest_cm = 0, farthest_cm = 0;
+    };
+    std::vector<std::pair<std::string, Object>> objects;  // in first-skipped order
+    std::vector<std::string> others;
+    for (const std::string& name : views) {
+        const std::size_t d = name.rfind("_d");
+        int cm = 0, deg10 = 0;
+        char tail = 0;
+        const bool acquired = d != std::string::npos && name.size() == d + 11 &&
+                              std::sscanf(name.c_str() + d, "_d%3d_r%4d%c", &cm, &deg10, &tail) == 2;
+        if (!acquired) {
+            others.push_back(name);
+            continue;
+        }
+        const std::string object = name.substr(0, d);
+        auto it = std::find_if(objects.begin(), objects.end(), [&](const auto& o) { return o.first == object; });
+        if (it == objects.end()) it = objects.insert(objects.end(), {object, Object{0, cm, cm}});
+        ++it->second.views;
+        it->second.nearest_cm = std::min(it->second.nearest_cm, cm);
+        it->second.farthest_cm = std::max(it->second.farthest_cm, cm);
+    }
+    std::string text;
+    const auto add = [&](const std::string& part) { text += (text.empty() ? "" : ", ") + part; };
+    for (const auto& [object, o] : objects) {
+        char range[64];
+        if (o.nearest_cm == o.farthest_cm) std::snprintf(range, sizeof range, " at %.2f m", o.nearest_cm / 100.0);
+        else std::snprintf(range, sizeof range, " at %.2f-%.2f m", o.nearest_cm / 100.0, o.farthest_cm / 100.0);
+        add(object + ": " + std::to_string(o.views) + (o.views == 1 ? " view" : " views") + range);
+    }
+    constexpr std::size_t kListed = 10;
+    for (std::size_t i = 0; i < std::min(others.size(), kListed); ++i) add(others[i]);
+    if (others.size() > kListed) add("and " + std::to_string(others.size() - kListed) + " more");
+    return text;
+}
+
 /// A manifest's sensor record, "unknown" when it holds no sensor (written by hand).
 nlohmann::json manifest_sensor(const nlohmann::json& manifest) {
     const nlohmann::json sensor = manifest.value("sensor", nlohmann::json());
@@ -277,12 +318,9 @@ void run_build(DbBuildOptions options) {
     std::printf("wrote %s: %s, %.1f MB (%s %.1f s, features %.1f s, write %.1f s)\n", options.out.c_str(),
                 summary(db).c_str(), static_cast<double>(bytes.size()) / 1e6, options.use_default ? "acquire" : "read",
                 seconds(start, read), seconds(read, built), seconds(built, done));
-    if (!db.skipped_views.empty()) {
-        std::string names;
-        for (const std::string& name : db.skipped_views) names += (names.empty() ? "" : ", ") + name;
+    if (!db.skipped_views.empty())
         std::fprintf(stderr, "db build: skipped %zu of %zu views, too sparse for the feature recipe: %s\n",
-                     db.skipped_views.size(), acquired.views.size(), names.c_str());
-    }
+                     db.skipped_views.size(), acquired.views.size(), skipped_summary(db.skipped_views).c_str());
 }
 
 /// The recorded sensor as JSON: the text parsed, or the text itself as a string when it is not
