@@ -14,7 +14,7 @@ CandidateEvidence aligned(float distance, double score, double two_way_score, st
 }
 
 TEST(Judge, TestsRunInTheirOrder) {
-    const DecisionRule rule;  // 100 points, 0.5, two-way 0.45
+    const DecisionRule rule;  // 100 points, 0.6, two-way 0.7
     EXPECT_EQ(judge(aligned(1, 0.9, 0.9), rule), CandidateVerdict::verified);
     for (const auto& [alignment, verdict] :
          {std::pair{AlignmentVerdict::icp_failed, CandidateVerdict::icp_failed},
@@ -26,13 +26,13 @@ TEST(Judge, TestsRunInTheirOrder) {
     }
     // Each test only once the ones before it pass.
     EXPECT_EQ(judge(aligned(1, 0.1, 0.1, 99), rule), CandidateVerdict::little_evidence);
-    EXPECT_EQ(judge(aligned(1, 0.49, 0.1), rule), CandidateVerdict::low_score);
-    EXPECT_EQ(judge(aligned(1, 0.5, 0.44), rule), CandidateVerdict::low_two_way_score);
-    EXPECT_EQ(judge(aligned(1, 0.5, 0.45, 100), rule), CandidateVerdict::verified);  // bounds included
+    EXPECT_EQ(judge(aligned(1, 0.59, 0.1), rule), CandidateVerdict::low_score);
+    EXPECT_EQ(judge(aligned(1, 0.6, 0.69), rule), CandidateVerdict::low_two_way_score);
+    EXPECT_EQ(judge(aligned(1, 0.6, 0.7, 100), rule), CandidateVerdict::verified);  // bounds included
 
     DecisionRule one_way = rule;
     one_way.use_two_way_score = false;
-    EXPECT_EQ(judge(aligned(1, 0.5, 0.0), one_way), CandidateVerdict::verified);
+    EXPECT_EQ(judge(aligned(1, 0.6, 0.0), one_way), CandidateVerdict::verified);
 
     DecisionRule plain_vfh;
     plain_vfh.verify = false;

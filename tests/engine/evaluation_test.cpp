@@ -85,14 +85,14 @@ TEST(Classify, EachMethodReadsItsPartOfTheRecord) {
 
     const ClusterRecord kept = make_cluster("table", true, NearestModel{30, "chair"}, NearestModel{10, "table"},
                                             {candidate(10, "table", true, false, 0.9, 0.4),
-                                             candidate(12, "chair", true, true, 0.7, 0.6),
+                                             candidate(12, "chair", true, true, 0.7, 0.75),
                                              candidate(15, "table", true, true, 0.8, 0.9)});
     EXPECT_EQ(classify(kept, Method::vfh_full_prefilter, 30), std::optional<std::string>("chair"));
     EXPECT_EQ(classify(kept, Method::vfh_partial, 10), std::optional<std::string>("table"));
     EXPECT_EQ(classify(kept, Method::vpod, 10), std::optional<std::string>("table"));   // one-way: 0.9 best
     EXPECT_FALSE(classify(kept, Method::vpod_two_way, 11));                           // two-way refused it
     EXPECT_EQ(classify(kept, Method::vpod_two_way, 12), std::optional<std::string>("chair"));
-    EXPECT_EQ(classify(kept, Method::vpod_two_way, 15), std::optional<std::string>("table"));  // 0.72 > 0.42
+    EXPECT_EQ(classify(kept, Method::vpod_two_way, 15), std::optional<std::string>("table"));  // 0.72 > 0.525
 }
 
 TEST(RocAccumulator, VfhCurvesStepAtEachClustersNearestDistance) {

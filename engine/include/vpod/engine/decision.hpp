@@ -59,9 +59,9 @@ struct DecisionRule {
     /// and (use_two_way_score) two_way_score >= min_two_way_score. use_two_way_score = false is
     /// the paper's one-way scoring.
     std::uint32_t min_evidence = 100;
-    double min_score = 0.5;
+    double min_score = 0.6;
     bool use_two_way_score = true;
-    double min_two_way_score = 0.45;
+    double min_two_way_score = 0.7;
 };
 
 /// Throws std::invalid_argument for a threshold outside [0, 1] (or NaN).

@@ -52,10 +52,12 @@ struct DetectorConfig {
     }();
     RetrievalConfig retrieval;
     VerificationConfig verification;
-    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP), objects
-    /// found / false furniture over its 30 scans, one-way / two-way thresholds: 0.6 / 0.5 33 / 9,
-    /// 0.5 / 0.45 42 / 12 (the default), 0.45 / 0.4 43 / 13, 0.3 / 0.4 48 / 21. Most false
-    /// furniture there is real furniture of the right class placed more than 15 cm or 20 deg off.
+    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP, 4 cm score
+    /// radius), objects found / false furniture over its 30 scans, one-way / two-way
+    /// thresholds: 0.7 / 0.75 40 / 6, 0.7 / 0.7 42 / 8, 0.6 / 0.7 44 / 10 (the default),
+    /// 0.5 / 0.7 45 / 11, 0.4 / 0.6 46 / 19; a plateau, 0.55-0.65 / 0.7 all give 43-44 / 10-11.
+    /// Most false furniture there is real furniture of the right class placed more than 15 cm
+    /// or 20 deg off.
     DecisionRule decision;
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.

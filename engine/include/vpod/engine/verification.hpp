@@ -58,8 +58,12 @@ struct VerificationConfig {
     /// The cone and gap of the line-of-sight test (IV-D).
     OcclusionParams occlusion;
     /// A model point matches when a scan point lies within this radius (metres, > 0), and a
-    /// cluster point is explained when an unoccluded model point does (IV-E).
-    float score_radius = 0.02f;
+    /// cluster point is explained when an unoccluded model point does (IV-E). 4 cm, not the
+    /// sensor's 1-2 cm of noise: furniture is not its model, and a chair 3 cm wider or lower
+    /// than the library's matched nowhere near as well as it is; with the decision's thresholds
+    /// raised to match (decision.hpp) office30-tune finds 44 objects with 10 false furniture
+    /// instead of 41 and 10, and the held-out office30 35 with 6 instead of 30 with 10.
+    float score_radius = 0.04f;
 };
 
 /// Throws std::invalid_argument naming the bad value.
