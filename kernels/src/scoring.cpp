@@ -7,7 +7,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <atomic>
+#include <functional>
 #include <bit>
 #include <cmath>
 #include <stdexcept>
@@ -96,7 +96,7 @@ struct RadiusGrid::Impl {
     }
 };
 
-/// score_two_way marks cluster points by their place in the grid's sorted copy.
+/// score_two_way queries with the cluster's points, which the grid keeps in its sorted copy.
 struct RadiusGridAccess {
     static const RadiusGrid::Impl& impl(const RadiusGrid& grid) { return *grid.impl_; }
 };
@@ -210,21 +210,28 @@ MatchCount score_one_way(const RadiusGrid& world, const Points& model, std::span
 
 MatchCount score_two_way(const RadiusGrid& cluster, const Points& model, std::span<const std::uint8_t> visible) {
     check_visible(model, visible, "score_two_way");
-    const auto& grid = RadiusGridAccess::impl(cluster);
-    // Every visible model point marks the cluster points around it. Marks only go 0 -> 1, so
-    // the result does not depend on which task wrote first; atomic_ref makes the races benign.
-    std::vector<std::uint8_t> explained(cluster.size(), 0);
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, model.cols(), kGrain), [&](const auto& r) {
-        for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
-            if (!counts(model, visible, i)) continue;
-            grid.for_each_within(model.col(i), [&](std::uint32_t p) {
-                std::atomic_ref<std::uint8_t>(explained[p]).store(1, std::memory_order_relaxed);
-                return false;
-            });
-        }
-    });
-    const auto matched = std::count(explained.begin(), explained.end(), std::uint8_t{1});
-    return {static_cast<std::uint32_t>(matched), static_cast<std::uint32_t>(explained.size())};
+    const std::uint32_t total = static_cast<std::uint32_t>(cluster.size());
+    Indices counted;
+    counted.reserve(static_cast<std::size_t>(model.cols()));
+    for (Eigen::Index i = 0; i < model.cols(); ++i)
+        if (counts(model, visible, i)) counted.push_back(static_cast<std::uint32_t>(i));
+    if (counted.empty() || total == 0) return {0, total};
+    // Each cluster point asks a grid of the visible model points for any one within r, and stops
+    // at the first: marking every cluster point around every model point instead visits each
+    // cluster point once per model point near it, 50 times over at r = 4 cm on a 1 cm grid.
+    // The distance is the same float either way round, so the count is too.
+    const RadiusGrid model_grid(model, cluster.radius(), &counted);
+    const std::vector<float>& xyz = RadiusGridAccess::impl(cluster).xyz;
+    using Range = tbb::blocked_range<std::size_t>;
+    const std::uint32_t matched = tbb::parallel_reduce(
+        Range(0, total, kGrain), std::uint32_t{0},
+        [&](const Range& r, std::uint32_t count) {
+            for (std::size_t j = r.begin(); j != r.end(); ++j)
+                count += model_grid.any_within(Eigen::Vector3f(xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]));
+            return count;
+        },
+        std::plus<>());
+    return {matched, total};
 }
 
 }  // namespace vpod

@@ -5,7 +5,8 @@
 //  - two-way: the fraction of the cluster's points with a visible model point within r, which
 //    stops a small model from scoring well inside a wall;
 //  - evidence: a fraction over fewer than a minimum count of points is reported as 0.
-// Both query a RadiusGrid built once (per scan for the world, per cluster for the cluster).
+// One-way queries a RadiusGrid of the world, built once per scan; two-way queries one of the
+// visible model points, built per call, with the points of the cluster's RadiusGrid.
 
 #include "vpod/kernels/types.hpp"
 
