@@ -3,7 +3,7 @@
 #   tools/test.sh              Release build in build/ (PCL oracle tests when PCL is installed)
 #   tools/test.sh --sanitize   the suite under AddressSanitizer + UBSan, in build-asan/, built with
 #                              clang so that tools/fuzz.sh fuzzes from the same build. It leaves out
-#                              the end-to-end and brute-force tests that run 15-40 s each there
+#                              the end-to-end and brute-force tests that run 14-40 s each there
 #                              (5x their Release time, half the sanitized run) and whose every
 #                              stage a lighter sanitized test already runs; the Release run keeps them.
 # Every option the suite depends on is passed, not left to the cache: the demo, another script or
@@ -32,6 +32,11 @@ if [ "${1:-}" = "--sanitize" ]; then
     InputFrameCli.AYUpScanIsTurnedByUpAndAKnownFloorShiftedByFloorZ
     InputFrameCli.EvalTakesTheInputOptionsAndRefusesBadOnesBeforeAnyScan
     EvalCli.AnUnreadableSceneIsReportedAndTheRunGoesOn
+    EvalCli.MergedShardsGiveTheUnshardedReport
+    EvalCli.ARerunNeedsResumeOrOverwriteAndOverwriteReplacesTheOutputs
+    DetectorOptionsCli.FarPointsAreCountedAndFarCoordinatesRecentredNotRounded
+    DetectorOptionsCli.EveryComputingCommandTakesThreadsAndAnswersTheSameOnAny
+    DetectorOptionsCli.DetectWarnsOfAFloorNotAtZeroASensorInAClusterAndAnotherScansTruth
   )
   exclude=("-E" "^($(IFS='|'; echo "${heavy_tests[*]}"))\$")
 else
