@@ -93,13 +93,14 @@ void BM_OcclusionPlusScoring(benchmark::State& state) {
     const auto cap = vpod::bench::thread_cap(state);
     const OcclusionCase& c = occlusion_case();
     const vpod::OcclusionScene scene(c.world, c.clusters, kOfficeSensor);
-    const vpod::RadiusGrid world(c.world, 0.02f), cluster(c.world, 0.02f, &c.clusters[0]);
+    const vpod::RadiusGrid world(c.world, 0.02f);
+    const vpod::Points cluster = vpod::select_points(c.world, c.clusters[0]);
     std::vector<std::uint8_t> mask(static_cast<std::size_t>(c.model.cols()));
     vpod::MatchCount one, two;
     for (auto _ : state) {
         scene.visible(c.model, 0, mask);
         one = vpod::score_one_way(world, c.model, mask);
-        two = vpod::score_two_way(cluster, c.model, mask);
+        two = vpod::score_two_way(cluster, 0.02f, c.model, mask);
         benchmark::DoNotOptimize(one);
         benchmark::DoNotOptimize(two);
     }

@@ -26,7 +26,6 @@ struct VerificationWorld::Impl {
         Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
         Points points;
         std::unique_ptr<PointIndex> icp_target;
-        std::unique_ptr<RadiusGrid> grid;
     };
 
     VerificationConfig config;
@@ -82,7 +81,6 @@ VerificationWorld::VerificationWorld(const Points& world, std::span<const Indice
         if (!verified[c]) return;
         cluster.points = select_points(world, clusters[c]);
         cluster.icp_target = std::make_unique<PointIndex>(cluster.points);
-        cluster.grid = std::make_unique<RadiusGrid>(cluster.points, config.score_radius);
     });
 }
 
@@ -144,7 +142,7 @@ Scores score_model(const VisibleModel& model, const VerificationWorld& world, st
     const auto& w = VerificationWorldAccess::of(world);
     const auto& cluster = w.verified_cluster(c);
     return {score_one_way(w.world_grid, model.points, model.visible).fraction(),
-            score_two_way(*cluster.grid, model.points, model.visible).fraction(), model.visible_count};
+            score_two_way(cluster.points, w.config.score_radius, model.points, model.visible).fraction(), model.visible_count};
 }
 
 Candidate verify_candidate(const ModelDatabase& database, const Match& match, const VerificationWorld& world,

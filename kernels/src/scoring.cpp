@@ -7,7 +7,6 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <functional>
 #include <bit>
 #include <cmath>
 #include <stdexcept>
@@ -96,10 +95,6 @@ struct RadiusGrid::Impl {
     }
 };
 
-/// score_two_way queries with the cluster's points, which the grid keeps in its sorted copy.
-struct RadiusGridAccess {
-    static const RadiusGrid::Impl& impl(const RadiusGrid& grid) { return *grid.impl_; }
-};
 
 RadiusGrid::RadiusGrid(const Points& points, float radius, const Indices* subset) : impl_(std::make_unique<Impl>()) {
     if (!(radius > 0.0f) || !std::isfinite(radius))
@@ -185,6 +180,8 @@ void check_visible(const Points& model, std::span<const std::uint8_t> visible, c
                                     " entries for " + std::to_string(model.cols()) + " model points");
 }
 
+MatchCount add_counts(MatchCount a, const MatchCount& b) { return {a.matched + b.matched, a.total + b.total}; }
+
 bool counts(const Points& model, std::span<const std::uint8_t> visible, Eigen::Index i) {
     return (visible.empty() || visible[static_cast<std::size_t>(i)] != 0) && model.col(i).allFinite();
 }
@@ -205,33 +202,35 @@ MatchCount score_one_way(const RadiusGrid& world, const Points& model, std::span
             }
             return count;
         },
-        [](MatchCount a, const MatchCount& b) { return MatchCount{a.matched + b.matched, a.total + b.total}; });
+        add_counts);
 }
 
-MatchCount score_two_way(const RadiusGrid& cluster, const Points& model, std::span<const std::uint8_t> visible) {
+MatchCount score_two_way(const Points& cluster, float radius, const Points& model,
+                         std::span<const std::uint8_t> visible) {
     check_visible(model, visible, "score_two_way");
-    const std::uint32_t total = static_cast<std::uint32_t>(cluster.size());
+    if (!(radius > 0.0f) || !std::isfinite(radius))
+        throw std::invalid_argument("score_two_way: radius must be positive and finite, got " + std::to_string(radius));
     Indices counted;
     counted.reserve(static_cast<std::size_t>(model.cols()));
     for (Eigen::Index i = 0; i < model.cols(); ++i)
         if (counts(model, visible, i)) counted.push_back(static_cast<std::uint32_t>(i));
-    if (counted.empty() || total == 0) return {0, total};
     // Each cluster point asks a grid of the visible model points for any one within r, and stops
     // at the first: marking every cluster point around every model point instead visits each
     // cluster point once per model point near it, 50 times over at r = 4 cm on a 1 cm grid.
     // The distance is the same float either way round, so the count is too.
-    const RadiusGrid model_grid(model, cluster.radius(), &counted);
-    const std::vector<float>& xyz = RadiusGridAccess::impl(cluster).xyz;
-    using Range = tbb::blocked_range<std::size_t>;
-    const std::uint32_t matched = tbb::parallel_reduce(
-        Range(0, total, kGrain), std::uint32_t{0},
-        [&](const Range& r, std::uint32_t count) {
-            for (std::size_t j = r.begin(); j != r.end(); ++j)
-                count += model_grid.any_within(Eigen::Vector3f(xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]));
+    const RadiusGrid model_grid(model, radius, &counted);
+    using Range = tbb::blocked_range<Eigen::Index>;
+    return tbb::parallel_reduce(
+        Range(0, cluster.cols(), kGrain), MatchCount{},
+        [&](const Range& r, MatchCount count) {
+            for (Eigen::Index j = r.begin(); j != r.end(); ++j) {
+                if (!cluster.col(j).allFinite()) continue;
+                ++count.total;
+                count.matched += model_grid.any_within(cluster.col(j));
+            }
             return count;
         },
-        std::plus<>());
-    return {matched, total};
+        add_counts);
 }
 
 }  // namespace vpod

@@ -92,20 +92,19 @@ TEST_F(HandMade, OneWayCountsVisibleFiniteModelPoints) {
 
 TEST_F(HandMade, TwoWayCountsClusterPointsExplained) {
     // The cluster is world points 1, 2, 3; model point 4 (near world 3) is hidden.
-    const Indices cluster{1, 2, 3};
-    const RadiusGrid grid(world, 0.02f, &cluster);
-    const MatchCount count = score_two_way(grid, model, visible);
+    const Points cluster = select_points(world, Indices{1, 2, 3});
+    const MatchCount count = score_two_way(cluster, 0.02f, model, visible);
     EXPECT_EQ(count.matched, 2u);  // world 1 and world 2
     EXPECT_EQ(count.total, 3u);
     EXPECT_DOUBLE_EQ(count.fraction(), 2.0 / 3.0);
-    EXPECT_EQ(score_two_way(grid, model).matched, 3u);
+    EXPECT_EQ(score_two_way(cluster, 0.02f, model).matched, 3u);
 }
 
 TEST_F(HandMade, RejectsAMaskOfTheWrongSize) {
     const RadiusGrid grid(world, 0.02f);
     const std::vector<std::uint8_t> short_mask{1, 1};
     EXPECT_THROW(score_one_way(grid, model, short_mask), std::invalid_argument);
-    EXPECT_THROW(score_two_way(grid, model, short_mask), std::invalid_argument);
+    EXPECT_THROW(score_two_way(world, 0.02f, model, short_mask), std::invalid_argument);
 }
 
 TEST(Scoring, SameCountsOnOneAndTwoThreads) {
@@ -121,12 +120,12 @@ TEST(Scoring, SameCountsOnOneAndTwoThreads) {
     {
         tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
         one = score_one_way(grid, model);
-        one_back = score_two_way(grid, model);
+        one_back = score_two_way(world, 0.01f, model);
     }
     {
         tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
         two = score_one_way(grid, model);
-        two_back = score_two_way(grid, model);
+        two_back = score_two_way(world, 0.01f, model);
     }
     EXPECT_EQ(one.matched, two.matched);
     EXPECT_EQ(one_back.matched, two_back.matched);

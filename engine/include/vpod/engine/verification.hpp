@@ -71,7 +71,7 @@ void validate_verification_config(const VerificationConfig& config);
 
 /// What one scan offers every candidate, built once per scan: the occlusion scene of the world,
 /// a radius grid of it for the one-way score, and for each cluster that will be verified its
-/// points, centroid, ICP index and radius grid (two-way score). Const members are thread-safe.
+/// points (the two-way score's queries), centroid and ICP index. Const members are thread-safe.
 class VerificationWorld {
 public:
     /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of

@@ -6,7 +6,7 @@
 //    stops a small model from scoring well inside a wall;
 //  - evidence: a fraction over fewer than a minimum count of points is reported as 0.
 // One-way queries a RadiusGrid of the world, built once per scan; two-way queries one of the
-// visible model points, built per call, with the points of the cluster's RadiusGrid.
+// visible model points, built per call, with each of the cluster's points.
 
 #include "vpod/kernels/types.hpp"
 
@@ -38,7 +38,6 @@ public:
     bool any_within(const Eigen::Vector3f& query) const;
 
 private:
-    friend struct RadiusGridAccess;
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
@@ -58,8 +57,10 @@ struct MatchCount {
 /// when visible is neither empty nor model.cols() long. Parallel; exact counts on any threads.
 MatchCount score_one_way(const RadiusGrid& world, const Points& model, std::span<const std::uint8_t> visible = {});
 
-/// Two-way score: of the points indexed by `cluster`, those with a visible model point within
-/// cluster.radius(). Same visible rule and errors as score_one_way.
-MatchCount score_two_way(const RadiusGrid& cluster, const Points& model, std::span<const std::uint8_t> visible = {});
+/// Two-way score: of the finite columns of `cluster`, those with a visible model point within
+/// `radius`. Same visible rule and errors as score_one_way, and std::invalid_argument for a
+/// radius <= 0 or not finite.
+MatchCount score_two_way(const Points& cluster, float radius, const Points& model,
+                         std::span<const std::uint8_t> visible = {});
 
 }  // namespace vpod
