@@ -75,14 +75,6 @@ std::optional<Eigen::Isometry3f> manifest_object_pose(const nlohmann::json& mani
     return scanner::acquisition_pose(model, scan["distance_m"].get<double>(), scan["rotation_deg"].get<double>());
 }
 
-/// What a database records of its acquisition sensor (ModelDatabase::acquisition_sensor):
-/// {"sensor": sensor_to_json's object, "profile": its name when it came from one}.
-nlohmann::json sensor_record(const nlohmann::json& sensor, const std::string& profile) {
-    nlohmann::json record{{"sensor", sensor}};
-    if (!profile.empty()) record["profile"] = profile;
-    return record;
-}
-
 const nlohmann::json kUnknownSensor = "unknown";
 
 /// The skipped views, as a line a reader can take in: `vpod acquire`'s views (OBJECT_dCCC_rDDDD)
@@ -323,13 +315,6 @@ void run_build(DbBuildOptions options) {
                      db.skipped_views.size(), acquired.views.size(), skipped_summary(db.skipped_views).c_str());
 }
 
-/// The recorded sensor as JSON: the text parsed, or the text itself as a string when it is not
-/// JSON (a file written by another program).
-nlohmann::json recorded_sensor(const ModelDatabase& db) {
-    nlohmann::json sensor = nlohmann::json::parse(db.acquisition_sensor, nullptr, false);
-    return sensor.is_discarded() ? nlohmann::json(db.acquisition_sensor) : sensor;
-}
-
 void run_info(const DbInfoOptions& options) {
     const ModelDatabase db = load_database(options.file);
     const auto bytes = std::filesystem::file_size(options.file);
@@ -355,7 +340,7 @@ void run_info(const DbInfoOptions& options) {
             {"partial_models", db.entries.size() - db.full_models.size()},
             {"entries", db.entries.size()},
             {"full_model_points", points},
-            {"sensor", recorded_sensor(db)},
+            {"sensor", recorded_sensor(db.acquisition_sensor)},
             {"parameters",
              {{"step_m", c.partial.step_m},
               {"min_extent_m", c.partial.min_extent_m},
@@ -373,7 +358,7 @@ void run_info(const DbInfoOptions& options) {
     std::printf("  cuts: step %.3g m until %.3g-%.3g m remain\n", static_cast<double>(c.partial.step_m),
                 static_cast<double>(c.partial.min_extent_m), static_cast<double>(c.partial.max_extent_m));
     std::printf("  features: %s\n", feature_recipe_json(c.features).dump().c_str());
-    const nlohmann::json sensor = recorded_sensor(db);
+    const nlohmann::json sensor = recorded_sensor(db.acquisition_sensor);
     std::printf("  sensor: %s\n",
                 (sensor.is_string() ? sensor.get<std::string>() : sensor.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
                     .c_str());

@@ -85,10 +85,21 @@ scanner::SensorModel chosen_sensor(const SensorChoice& choice, const scanner::Se
     return sensor;
 }
 
+nlohmann::json sensor_record(const nlohmann::json& sensor, const std::string& profile) {
+    nlohmann::json record{{"sensor", sensor}};
+    if (!profile.empty()) record["profile"] = profile;
+    return record;
+}
+
+nlohmann::json recorded_sensor(const std::string& acquisition_sensor) {
+    nlohmann::json sensor = nlohmann::json::parse(acquisition_sensor, nullptr, false);
+    return sensor.is_discarded() ? nlohmann::json(acquisition_sensor) : sensor;
+}
+
 std::string sensor_mismatch(const SensorChoice& choice, const std::string& database_sensor) {
     constexpr float kHeightTolerance = 0.05f;
     if (!choice.chosen()) return {};
-    const nlohmann::json record = nlohmann::json::parse(database_sensor, nullptr, false);
+    const nlohmann::json record = recorded_sensor(database_sensor);
     if (!record.is_object() || !record.contains("sensor")) return {};
     const nlohmann::json position = record["sensor"].value("position", nlohmann::json());
     if (!position.is_array() || position.size() != 3 || !position[2].is_number()) return {};
@@ -98,17 +109,17 @@ std::string sensor_mismatch(const SensorChoice& choice, const std::string& datab
     const std::string profile = chosen_profile(choice);
     const bool other_profile = !profile.empty() && !database_profile.empty() && profile != database_profile;
     if (!other_profile && std::abs(height - database_height) < kHeightTolerance) return {};
-    const auto described = [](const std::string& name, float metres) {
-        char text[64];
-        std::snprintf(text, sizeof text, " at %.2f m", static_cast<double>(metres));
-        return (name.empty() ? std::string("a sensor file's sensor") : name) + text;
+    // What --sensor named (a profile or a file), or the default profile with --sensor-height alone.
+    const std::string scans_sensor = choice.sensor.empty() ? profile : choice.sensor;
+    const auto at = [](float metres) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.2f", static_cast<double>(metres));
+        return std::string(text);
     };
-    char height_option[64];
-    std::snprintf(height_option, sizeof height_option, " --sensor-height %.2f", static_cast<double>(height));
-    return "the scans are made with " + described(choice.sensor.empty() ? profile : choice.sensor, height) +
-           " and the database was acquired with " + described(database_profile, database_height) +
-           ": a database acquired with the scans' sensor (vpod db build --default --sensor " +
-           (choice.sensor.empty() ? profile : choice.sensor) + height_option + ") finds more of their furniture";
+    return "the scans are made with " + scans_sensor + " at " + at(height) + " m and the database was acquired with " +
+           (database_profile.empty() ? std::string("a sensor file's sensor") : database_profile) + " at " +
+           at(database_height) + " m: a database acquired with the scans' sensor (vpod db build --default --sensor " +
+           scans_sensor + " --sensor-height " + at(height) + ") finds more of their furniture";
 }
 
 nlohmann::json sensor_choice_json(const SensorChoice& choice) {

@@ -48,6 +48,14 @@ scanner::SensorModel chosen_acquisition_sensor(const SensorChoice& choice, std::
 /// acquisition sensor.
 std::string chosen_profile(const SensorChoice& choice);
 
+/// What a database records of its acquisition sensor (ModelDatabase::acquisition_sensor, as
+/// JSON text): {"sensor": sensor_to_json's object, "profile": its name when it came from one}.
+nlohmann::json sensor_record(const nlohmann::json& sensor, const std::string& profile);
+
+/// A database's acquisition_sensor as JSON: the text parsed, or the text itself as a string
+/// when it is not JSON (a file written by another program).
+nlohmann::json recorded_sensor(const std::string& acquisition_sensor);
+
 /// When scans made with `choice` differ from the sensor a database acquired its models with
 /// (`database_sensor`: ModelDatabase::acquisition_sensor) by profile or by 5 cm or more of
 /// height, a warning that says so and how to build a database for the scans' sensor; else
