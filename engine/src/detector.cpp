@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -169,9 +170,18 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         kept[s] = detection.prefilter == PrefilterVerdict::Kept;
     }
 
-    // Describe and retrieve, beside the world structures verification needs: neither reads the other.
-    std::vector<std::vector<Match>> matches(n);
+    // Describe, retrieve and align, beside the occlusion world: they need none of it, and its
+    // BVH is the costliest single structure of a scan.
+    struct Work {
+        std::size_t detection;
+        Match match;
+        Candidate candidate;
+        VerificationTimes times;
+    };
+    std::vector<Work> work;
+    std::optional<ScanClusters> scan_clusters;
     std::unique_ptr<VerificationWorld> world;
+    Clock::time_point verification_start;
     tbb::parallel_invoke(
         [&] {
             const Clock::time_point t = Clock::now();
@@ -188,31 +198,30 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
                     queries.push_back({result.detections[s].vfh, result.detections[s].esf});
                     query_detection.push_back(s);
                 }
-            std::vector<std::vector<Match>> found = retrieval_->search(queries);
-            for (std::size_t q = 0; q < found.size(); ++q) matches[query_detection[q]] = std::move(found[q]);
+            const std::vector<std::vector<Match>> found = retrieval_->search(queries);
+            for (std::size_t q = 0; q < found.size(); ++q)
+                for (const Match& match : found[q]) work.push_back({query_detection[q], match, {}, {}});
             result.timing.features_ms = ms_since(t);
+
+            verification_start = Clock::now();
+            scan_clusters.emplace(segmented.points, cluster_points, centroids, kept, viewpoint);
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const auto& r) {
+                for (std::size_t w = r.begin(); w != r.end(); ++w)
+                    work[w].candidate = align_match(database_, work[w].match, *scan_clusters, work[w].detection,
+                                                    config_.verification.alignment, &work[w].times);
+            });
         },
         [&] {
             const Clock::time_point t = Clock::now();
-            world = std::make_unique<VerificationWorld>(segmented.points, cluster_points, centroids, kept, viewpoint,
+            world = std::make_unique<VerificationWorld>(segmented.points, cluster_points, viewpoint,
                                                         config_.segmentation.ground_z, config_.verification);
             result.timing.world_ms = ms_since(t);
         });
 
-    // Align, occlude and score every candidate of every cluster in parallel, each into its own slot.
-    const Clock::time_point verification_start = Clock::now();
-    struct Work {
-        std::size_t detection;
-        Match match;
-        Candidate candidate;
-        VerificationTimes times;
-    };
-    std::vector<Work> work;
-    for (std::size_t s = 0; s < n; ++s)
-        for (const Match& match : matches[s]) work.push_back({s, match, {}, {}});
+    // Occlude and score every aligned candidate in parallel, each in its own slot.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t w = r.begin(); w != r.end(); ++w)
-            work[w].candidate = verify_candidate(database_, work[w].match, *world, work[w].detection, &work[w].times);
+            gather_evidence(work[w].candidate, database_, *world, *scan_clusters, work[w].detection, &work[w].times);
     });
     result.timing.verification_ms = ms_since(verification_start);
 

@@ -21,34 +21,41 @@ double ms_since(Clock::time_point start) {
 
 }  // namespace
 
-struct VerificationWorld::Impl {
+struct ScanClusters::Impl {
     struct Cluster {
         Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
         Points points;
         std::unique_ptr<PointIndex> icp_target;
     };
 
+    Eigen::Vector3f viewpoint;
+    std::vector<Cluster> clusters;
+
+    const Cluster& verified(std::size_t c) const {
+        if (c >= clusters.size() || !clusters[c].icp_target)
+            throw std::invalid_argument("ScanClusters: cluster " + std::to_string(c) + " is not verified");
+        return clusters[c];
+    }
+};
+
+struct ScanClustersAccess {
+    static const auto& of(const ScanClusters& clusters) { return *clusters.impl_; }
+};
+
+struct VerificationWorld::Impl {
     VerificationConfig config;
     Eigen::Vector3f viewpoint;
     float floor_z;
     OcclusionScene occlusion;
     RadiusGrid world_grid;
-    std::vector<Cluster> clusters;
 
-    Impl(const Points& world, std::span<const Indices> cluster_indices, const Eigen::Vector3f& view, float floor,
+    Impl(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& view, float floor,
          const VerificationConfig& c)
         : config(c),
           viewpoint(view),
           floor_z(floor),
-          occlusion(world, cluster_indices, view, c.occlusion),
-          world_grid(world, c.score_radius),
-          clusters(cluster_indices.size()) {}
-
-    const Cluster& verified_cluster(std::size_t c) const {
-        if (c >= clusters.size() || !clusters[c].icp_target)
-            throw std::invalid_argument("VerificationWorld: cluster " + std::to_string(c) + " is not verified");
-        return clusters[c];
-    }
+          occlusion(world, clusters, view, c.occlusion),
+          world_grid(world, c.score_radius) {}
 };
 
 struct VerificationWorldAccess {
@@ -68,13 +75,19 @@ void validate_verification_config(const VerificationConfig& c) {
     if (!(c.occlusion.min_gap >= 0) || !std::isfinite(c.occlusion.min_gap)) fail("the occlusion gap must be finite and >= 0");
 }
 
-VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
-                                     std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
-                                     const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
-    validate_verification_config(config);
+ScanClusters::ScanClusters(const Points& world, std::span<const Indices> clusters,
+                           std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
+                           const Eigen::Vector3f& viewpoint)
+    : impl_(std::make_unique<Impl>()) {
     if (verified.size() != clusters.size() || centroids.size() != clusters.size())
-        throw std::invalid_argument("VerificationWorld: one centroid and one verified flag per cluster are needed");
-    impl_ = std::make_unique<Impl>(world, clusters, viewpoint, floor_z, config);
+        throw std::invalid_argument("ScanClusters: one centroid and one verified flag per cluster are needed");
+    for (std::size_t c = 0; c < clusters.size(); ++c)
+        for (const std::uint32_t i : clusters[c])
+            if (i >= world.cols())
+                throw std::invalid_argument("ScanClusters: cluster " + std::to_string(c) + " has index " +
+                                            std::to_string(i) + " out of range");
+    impl_->viewpoint = viewpoint;
+    impl_->clusters.resize(clusters.size());
     tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
         Impl::Cluster& cluster = impl_->clusters[c];
         cluster.centroid = centroids[c];
@@ -84,6 +97,19 @@ VerificationWorld::VerificationWorld(const Points& world, std::span<const Indice
     });
 }
 
+ScanClusters::~ScanClusters() = default;
+ScanClusters::ScanClusters(ScanClusters&&) noexcept = default;
+ScanClusters& ScanClusters::operator=(ScanClusters&&) noexcept = default;
+
+const Eigen::Vector3f& ScanClusters::viewpoint() const noexcept { return impl_->viewpoint; }
+std::size_t ScanClusters::cluster_count() const noexcept { return impl_->clusters.size(); }
+
+VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
+                                     const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
+    validate_verification_config(config);
+    impl_ = std::make_unique<Impl>(world, clusters, viewpoint, floor_z, config);
+}
+
 VerificationWorld::~VerificationWorld() = default;
 VerificationWorld::VerificationWorld(VerificationWorld&&) noexcept = default;
 VerificationWorld& VerificationWorld::operator=(VerificationWorld&&) noexcept = default;
@@ -91,18 +117,17 @@ VerificationWorld& VerificationWorld::operator=(VerificationWorld&&) noexcept = 
 const Eigen::Vector3f& VerificationWorld::viewpoint() const noexcept { return impl_->viewpoint; }
 float VerificationWorld::floor_z() const noexcept { return impl_->floor_z; }
 const VerificationConfig& VerificationWorld::config() const noexcept { return impl_->config; }
-std::size_t VerificationWorld::cluster_count() const noexcept { return impl_->clusters.size(); }
+std::size_t VerificationWorld::cluster_count() const noexcept { return impl_->occlusion.cluster_count(); }
 
-Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_index, const VerificationWorld& world,
-                          std::size_t c) {
-    const auto& w = VerificationWorldAccess::of(world);
-    const auto& cluster = w.verified_cluster(c);
-    const AlignmentConfig& config = w.config.alignment;
+Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_index, const ScanClusters& clusters,
+                          std::size_t c, const AlignmentConfig& config) {
+    const auto& scan = ScanClustersAccess::of(clusters);
+    const auto& cluster = scan.verified(c);
     const ModelEntry& entry = database.entries.at(entry_index);
     const FullModel& full = database.full_models.at(entry.full_model);
 
     const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
-    const Eigen::Vector3f cluster_ray = cluster.centroid - w.viewpoint;
+    const Eigen::Vector3f cluster_ray = cluster.centroid - scan.viewpoint;
     const float yaw = std::atan2(cluster_ray.y(), cluster_ray.x()) - std::atan2(model_ray.y(), model_ray.x());
     Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
                               Eigen::Translation3f(-entry.centroid);
@@ -138,40 +163,45 @@ VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose
     return model;
 }
 
-Scores score_model(const VisibleModel& model, const VerificationWorld& world, std::size_t c) {
+Scores score_model(const VisibleModel& model, const VerificationWorld& world, const ScanClusters& clusters,
+                   std::size_t c) {
     const auto& w = VerificationWorldAccess::of(world);
-    const auto& cluster = w.verified_cluster(c);
+    const auto& cluster = ScanClustersAccess::of(clusters).verified(c);
     return {score_one_way(w.world_grid, model.points, model.visible).fraction(),
             score_two_way(cluster.points, w.config.score_radius, model.points, model.visible).fraction(), model.visible_count};
 }
 
-Candidate verify_candidate(const ModelDatabase& database, const Match& match, const VerificationWorld& world,
-                           std::size_t c, VerificationTimes* times) {
+Candidate align_match(const ModelDatabase& database, const Match& match, const ScanClusters& clusters, std::size_t c,
+                      const AlignmentConfig& config, VerificationTimes* times) {
     Candidate candidate;
     candidate.entry = match.index;
     candidate.full_model = database.entries.at(match.index).full_model;
     candidate.retrieval_distance = match.distance;
 
-    Clock::time_point t = Clock::now();
-    const Alignment alignment = align_candidate(database, match.index, world, c);
+    const Clock::time_point t = Clock::now();
+    const Alignment alignment = align_candidate(database, match.index, clusters, c, config);
     if (times) times->alignment_ms = ms_since(t);
     candidate.pose = alignment.pose;
     candidate.tilt_deg = alignment.tilt_deg;
     candidate.floor_offset = alignment.floor_offset;
     candidate.alignment = alignment.verdict;
-    if (alignment.verdict != AlignmentVerdict::aligned) return candidate;
+    return candidate;
+}
 
-    t = Clock::now();
-    const VisibleModel model = occlude_model(database.full_models[candidate.full_model].points, alignment.pose, world, c);
+void gather_evidence(Candidate& candidate, const ModelDatabase& database, const VerificationWorld& world,
+                     const ScanClusters& clusters, std::size_t c, VerificationTimes* times) {
+    if (candidate.alignment != AlignmentVerdict::aligned) return;
+    Clock::time_point t = Clock::now();
+    const VisibleModel model =
+        occlude_model(database.full_models.at(candidate.full_model).points, candidate.pose, world, c);
     if (times) times->occlusion_ms = ms_since(t);
 
     t = Clock::now();
-    const Scores scores = score_model(model, world, c);
+    const Scores scores = score_model(model, world, clusters, c);
     if (times) times->scoring_ms = ms_since(t);
     candidate.score = scores.score;
     candidate.two_way_score = scores.two_way_score;
     candidate.unoccluded_points = scores.unoccluded_points;
-    return candidate;
 }
 
 }  // namespace vpod

@@ -157,13 +157,21 @@ struct OwnModelWorld {
     const FullModel& full;
     std::vector<Indices> clusters;
     std::vector<Eigen::Vector3f> centroids;
+    ScanClusters scan;
     VerificationWorld world;
 
     OwnModelWorld(const FullModel& model, const Points& points, const Indices& cluster)
         : full(model),
           clusters{cluster},
           centroids{(select_points(points, cluster).rowwise().sum() / static_cast<float>(cluster.size()))},
-          world(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint, 0.05f, VerificationConfig{}) {}
+          scan(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint),
+          world(points, clusters, model.viewpoint, 0.05f, VerificationConfig{}) {}
+
+    Candidate verified(const ModelDatabase& db) const {
+        Candidate candidate = align_match(db, {0, 0.0f}, scan, 0, AlignmentConfig{});
+        gather_evidence(candidate, db, world, scan, 0);
+        return candidate;
+    }
 };
 
 TEST(VerifyStages, AModelVerifiesOnItsOwnPoints) {
@@ -171,20 +179,20 @@ TEST(VerifyStages, AModelVerifiesOnItsOwnPoints) {
     const FullModel& full = db.full_models[0];
     const OwnModelWorld own(full, full.points, all_columns(full.points));
 
-    const Alignment alignment = align_candidate(db, 0, own.world, 0);
+    const Alignment alignment = align_candidate(db, 0, own.scan, 0, AlignmentConfig{});
     EXPECT_EQ(alignment.verdict, AlignmentVerdict::aligned);
     EXPECT_LT(alignment.tilt_deg, 1.0);
     EXPECT_LT(std::abs(alignment.floor_offset), 0.01f);
 
-    const Candidate candidate = verify_candidate(db, {0, 0.0f}, own.world, 0);
+    const Candidate candidate = own.verified(db);
     EXPECT_EQ(candidate.alignment, AlignmentVerdict::aligned);
     EXPECT_GT(candidate.score, 0.95);
     EXPECT_GT(candidate.two_way_score, 0.95);
     EXPECT_GT(candidate.unoccluded_points, 0u);
     EXPECT_EQ(judge(candidate, DecisionRule{}), CandidateVerdict::verified);
 
-    // Another cluster index is refused: this world verifies only cluster 0.
-    EXPECT_THROW(align_candidate(db, 0, own.world, 1), std::invalid_argument);
+    // Another cluster index is refused: this scan verifies only cluster 0.
+    EXPECT_THROW(align_candidate(db, 0, own.scan, 1, AlignmentConfig{}), std::invalid_argument);
 }
 
 TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {
@@ -198,10 +206,10 @@ TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {
     Points world(3, full.points.cols() + board.cols());
     world << full.points, board;
     const OwnModelWorld own(full, world, all_columns(full.points));
-    const Candidate hidden = verify_candidate(db, {0, 0.0f}, own.world, 0);
+    const Candidate hidden = own.verified(db);
 
     const OwnModelWorld open(full, full.points, all_columns(full.points));
-    const Candidate seen = verify_candidate(db, {0, 0.0f}, open.world, 0);
+    const Candidate seen = open.verified(db);
     EXPECT_LT(hidden.unoccluded_points * 4, seen.unoccluded_points);
 }
 

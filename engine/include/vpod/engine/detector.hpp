@@ -111,9 +111,11 @@ struct Detection {
     const Candidate* best_candidate() const { return best ? &candidates[*best] : nullptr; }
 };
 
-/// Wall-clock milliseconds per stage of one detect call. Features (describe and retrieve) and
-/// the world structures (occlusion BVH, radius grids, ICP indices) are built concurrently, so
-/// their times overlap; icp/occlusion/scoring are summed over all candidates and threads.
+/// Wall-clock milliseconds per stage of one detect call. The world (occlusion BVH and radius
+/// grid) is built while features (describe and retrieve) are computed and then the candidates
+/// aligned, so its time overlaps both; verification runs from the end of retrieval to the last
+/// score (alignment, any wait for the world, occlusion and scoring). icp/occlusion/scoring are
+/// summed over all candidates and threads.
 struct DetectionTimings {
     double segmentation_ms = 0;
     double features_ms = 0;

@@ -69,20 +69,42 @@ struct VerificationConfig {
 /// Throws std::invalid_argument naming the bad value.
 void validate_verification_config(const VerificationConfig& config);
 
-/// What one scan offers every candidate, built once per scan: the occlusion scene of the world,
-/// a radius grid of it for the one-way score, and for each cluster that will be verified its
-/// points (the two-way score's queries), centroid and ICP index. Const members are thread-safe.
+/// What alignment and the two-way score need of one scan, built once per scan and cheap (a
+/// few milliseconds): for each cluster that will be verified its points (the two-way score's
+/// queries), centroid and ICP index. Const members are thread-safe.
+class ScanClusters {
+public:
+    /// `world`: the segmented scan; `clusters`: index lists into it, with their `centroids`
+    /// (SegmentedCluster's); `verified[c]`: whether cluster c will have candidates (others get no
+    /// per-cluster structures). Throws std::invalid_argument for spans of different sizes or an
+    /// index out of range.
+    ScanClusters(const Points& world, std::span<const Indices> clusters, std::span<const Eigen::Vector3f> centroids,
+                 std::span<const std::uint8_t> verified, const Eigen::Vector3f& viewpoint);
+    ~ScanClusters();
+    ScanClusters(ScanClusters&&) noexcept;
+    ScanClusters& operator=(ScanClusters&&) noexcept;
+
+    const Eigen::Vector3f& viewpoint() const noexcept;
+    std::size_t cluster_count() const noexcept;
+
+private:
+    friend struct ScanClustersAccess;
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+/// What occlusion and the one-way score need of one scan: the occlusion scene of the world and a
+/// radius grid of it. The scene is an Embree BVH over every segmented point, about 60 ms on one
+/// core for an office scan: the detector builds it while it retrieves and aligns, which need
+/// none of it. Const members are thread-safe.
 class VerificationWorld {
 public:
     /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of
-    /// the world when one of its own candidates is tested, as the paper does, with their
-    /// `centroids` (SegmentedCluster's); `verified[c]`: whether cluster c will have candidates
-    /// (others get no per-cluster structures); `floor_z`: mapped model points below it are
-    /// dropped. Throws std::invalid_argument for spans of different sizes, and as
-    /// OcclusionScene, RadiusGrid and validate_verification_config do.
-    VerificationWorld(const Points& world, std::span<const Indices> clusters,
-                      std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
-                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config);
+    /// the world when one of its own candidates is tested, as the paper does; `floor_z`: mapped
+    /// model points below it are dropped. Throws std::invalid_argument as OcclusionScene,
+    /// RadiusGrid and validate_verification_config do.
+    VerificationWorld(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
+                      float floor_z, const VerificationConfig& config);
     ~VerificationWorld();
     VerificationWorld(VerificationWorld&&) noexcept;
     VerificationWorld& operator=(VerificationWorld&&) noexcept;
@@ -111,9 +133,9 @@ struct Alignment {
 /// the bearings under which the model and the cluster were seen (so the cluster is seen from
 /// the side the model was), its centroid moved onto the cluster's, and refined by ICP onto the
 /// cluster's points; then the tilt and floor-offset limits are applied. Cluster c must be one
-/// the world verifies (std::invalid_argument otherwise).
-Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, const VerificationWorld& world,
-                          std::size_t c);
+/// `clusters` verifies (std::invalid_argument otherwise).
+Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, const ScanClusters& clusters,
+                          std::size_t c, const AlignmentConfig& config);
 
 /// The full model mapped into the scan, less its points below the floor height, and which of
 /// them the sensor could see (IV-D) with cluster c left out of the world.
@@ -126,14 +148,16 @@ struct VisibleModel {
 VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose, const VerificationWorld& world,
                            std::size_t c);
 
-/// The one-way score, the two-way score against cluster c, and the evidence count (IV-E).
+/// The one-way score, the two-way score against cluster c (one `clusters` verifies), and the
+/// evidence count (IV-E).
 struct Scores {
     double score = 0;
     double two_way_score = 0;
     std::uint32_t unoccluded_points = 0;
 };
 
-Scores score_model(const VisibleModel& model, const VerificationWorld& world, std::size_t c);
+Scores score_model(const VisibleModel& model, const VerificationWorld& world, const ScanClusters& clusters,
+                   std::size_t c);
 
 /// Wall-clock milliseconds of one candidate's stages.
 struct VerificationTimes {
@@ -154,9 +178,14 @@ struct Candidate : CandidateEvidence {
     CandidateVerdict verdict = CandidateVerdict::icp_failed;
 };
 
-/// align_candidate, then (when aligned) occlude_model and score_model, for the retrieved
-/// `match` on cluster c. The verdict is left to the caller's rule.
-Candidate verify_candidate(const ModelDatabase& database, const Match& match, const VerificationWorld& world,
-                           std::size_t c, VerificationTimes* times = nullptr);
+/// The retrieved `match` on cluster c as align_candidate leaves it: its pose and alignment
+/// verdict, no evidence yet.
+Candidate align_match(const ModelDatabase& database, const Match& match, const ScanClusters& clusters, std::size_t c,
+                      const AlignmentConfig& config, VerificationTimes* times = nullptr);
+
+/// When `candidate` (of cluster c) is aligned, occlude_model and score_model give it its
+/// evidence; otherwise it is left as it is. The verdict is left to the caller's rule.
+void gather_evidence(Candidate& candidate, const ModelDatabase& database, const VerificationWorld& world,
+                     const ScanClusters& clusters, std::size_t c, VerificationTimes* times = nullptr);
 
 }  // namespace vpod
