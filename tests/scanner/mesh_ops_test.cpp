@@ -2,6 +2,8 @@
 
 #include "vpod/io/mesh.hpp"
 
+#include "../support/box_surface.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,20 +19,6 @@ namespace vpod::scanner {
 namespace {
 
 const std::filesystem::path kMeshDir = std::filesystem::path(VPOD_DATA_DIR) / "meshes";
-
-// Closed cuboid with outward winding, corner i = x + 2y + 4z.
-TriangleMesh cuboid(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
-    TriangleMesh mesh;
-    mesh.vertices.resize(3, 8);
-    for (int i = 0; i < 8; ++i) {
-        mesh.vertices.col(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()), ((i & 4) ? hi.z() : lo.z());
-    }
-    mesh.triangles.resize(3, 12);
-    mesh.triangles << 0, 0, 1, 1, 0, 0, 2, 2, 0, 0, 4, 4,  //
-        4, 6, 3, 7, 1, 5, 6, 7, 2, 3, 5, 7,                //
-        6, 2, 7, 5, 5, 4, 7, 3, 3, 1, 7, 6;
-    return mesh;
-}
 
 // Tetrahedron with its apex 2 m along `up` over a base triangle in the perpendicular plane.
 TriangleMesh spike(const Eigen::Vector3f& up, const Eigen::Vector3f& u, const Eigen::Vector3f& v) {
@@ -124,7 +112,7 @@ TEST(MeshOps, EveryUpAxisEndsPointingUpWithWindingKept) {
 }
 
 TEST(MeshOps, BaseCenterPutsTheFootprintOnTheOrigin) {
-    const TriangleMesh placed = place_mesh(cuboid({1, 2, 3}, {1.4f, 2.2f, 3.9f}), {});
+    const TriangleMesh placed = place_mesh(test::box_mesh({1, 2, 3}, {1.4f, 2.2f, 3.9f}), {});
     const Eigen::AlignedBox3f box = mesh_bounds(placed);
     EXPECT_TRUE(box.min().isApprox(Eigen::Vector3f(-0.2f, -0.1f, 0), 1e-5f)) << box.min().transpose();
     EXPECT_TRUE(box.max().isApprox(Eigen::Vector3f(0.2f, 0.1f, 0.9f), 1e-5f)) << box.max().transpose();
@@ -133,7 +121,7 @@ TEST(MeshOps, BaseCenterPutsTheFootprintOnTheOrigin) {
 TEST(MeshOps, CentroidIsAreaWeighted) {
     // A unit cube (area 6) and a cube of side 2 (area 24): the surface centroid is pulled four
     // times harder towards the big one than the bounding-box centre would be.
-    const std::vector<TriangleMesh> parts{cuboid({0, 0, 0}, {1, 1, 1}), cuboid({3, 0, 0}, {5, 2, 2})};
+    const std::vector<TriangleMesh> parts{test::box_mesh({0, 0, 0}, {1, 1, 1}), test::box_mesh({3, 0, 0}, {5, 2, 2})};
     const TriangleMesh placed = place_mesh(merged(parts), {.origin = MeshOrigin::centroid});
     const Eigen::Vector3f expected_shift(-(6 * 0.5f + 24 * 4.0f) / 30, -(6 * 0.5f + 24 * 1.0f) / 30,
                                          -(6 * 0.5f + 24 * 1.0f) / 30);
@@ -142,7 +130,7 @@ TEST(MeshOps, CentroidIsAreaWeighted) {
 }
 
 TEST(MeshOps, KeepOnlyRotatesAndScales) {
-    const TriangleMesh mesh = cuboid({1, 2, 3}, {2, 4, 6});
+    const TriangleMesh mesh = test::box_mesh({1, 2, 3}, {2, 4, 6});
     const TriangleMesh kept = place_mesh(mesh, {.scale = 0.5, .origin = MeshOrigin::keep});
     EXPECT_TRUE(kept.vertices.isApprox(0.5f * mesh.vertices));
     EXPECT_EQ(kept.triangles, mesh.triangles);
@@ -153,7 +141,7 @@ TEST(MeshOps, KeepOnlyRotatesAndScales) {
 }
 
 TEST(MeshOps, ScaleAndHeightAreUniform) {
-    const TriangleMesh mesh = cuboid({0, 0, 0}, {40, 50, 90});  // centimetres
+    const TriangleMesh mesh = test::box_mesh({0, 0, 0}, {40, 50, 90});  // centimetres
     EXPECT_TRUE(mesh_bounds(place_mesh(mesh, {.scale = 0.01})).sizes().isApprox(Eigen::Vector3f(0.4f, 0.5f, 0.9f)));
     const Eigen::Vector3f sized = mesh_bounds(place_mesh(mesh, {.height_m = 0.45})).sizes();
     EXPECT_TRUE(sized.isApprox(Eigen::Vector3f(0.2f, 0.25f, 0.45f))) << sized.transpose();
@@ -165,13 +153,13 @@ TEST(MeshOps, ScaleAndHeightAreUniform) {
 }
 
 TEST(MeshOps, BadPlacementsAreRejectedWithTheirName) {
-    const TriangleMesh mesh = cuboid({0, 0, 0}, {1, 1, 1});
+    const TriangleMesh mesh = test::box_mesh({0, 0, 0}, {1, 1, 1});
     EXPECT_NE(thrown_message(mesh, {.scale = 2, .height_m = 1}).find("exclude"), std::string::npos);
     for (const double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
         EXPECT_NE(thrown_message(mesh, {.scale = bad}).find("scale"), std::string::npos) << bad;
         EXPECT_NE(thrown_message(mesh, {.height_m = bad}).find("height_m"), std::string::npos) << bad;
     }
-    TriangleMesh flat = cuboid({0, 0, 0}, {1, 1, 0});
+    TriangleMesh flat = test::box_mesh({0, 0, 0}, {1, 1, 0});
     EXPECT_NE(thrown_message(flat, {.height_m = 1}).find("zero height"), std::string::npos);
     EXPECT_NO_THROW(place_mesh(flat, {.up = UpAxis::x, .height_m = 1}));
     EXPECT_NE(thrown_message(TriangleMesh{}, {}).find("no vertices"), std::string::npos);
@@ -183,7 +171,7 @@ TEST(MeshOps, ObjectPoseRotatesThenTranslates) {
     const Eigen::Isometry3f pose = object_pose({1, 2, 0.5f}, 90);
     EXPECT_TRUE((pose * Eigen::Vector3f(1, 0, 0)).isApprox(Eigen::Vector3f(1, 3, 0.5f)));
     EXPECT_TRUE((pose * Eigen::Vector3f(0, 0, 1)).isApprox(Eigen::Vector3f(1, 2, 1.5f)));
-    const TriangleMesh moved = transformed(cuboid({-1, -0.5f, 0}, {1, 0.5f, 1}), object_pose({3, 0, 0}, 90));
+    const TriangleMesh moved = transformed(test::box_mesh({-1, -0.5f, 0}, {1, 0.5f, 1}), object_pose({3, 0, 0}, 90));
     const Eigen::AlignedBox3f box = mesh_bounds(moved);
     EXPECT_TRUE(box.min().isApprox(Eigen::Vector3f(2.5f, -1, 0), 1e-5f)) << box.min().transpose();
     EXPECT_TRUE(box.max().isApprox(Eigen::Vector3f(3.5f, 1, 1), 1e-5f)) << box.max().transpose();
@@ -191,7 +179,7 @@ TEST(MeshOps, ObjectPoseRotatesThenTranslates) {
 }
 
 TEST(MeshOps, MergedKeepsOrderAndOffsetsIndices) {
-    const std::vector<TriangleMesh> meshes{cuboid({0, 0, 0}, {1, 1, 1}), TriangleMesh{}, cuboid({5, 0, 0}, {6, 1, 1})};
+    const std::vector<TriangleMesh> meshes{test::box_mesh({0, 0, 0}, {1, 1, 1}), TriangleMesh{}, test::box_mesh({5, 0, 0}, {6, 1, 1})};
     const TriangleMesh all = merged(meshes);
     ASSERT_EQ(all.vertex_count(), 16u);
     ASSERT_EQ(all.triangle_count(), 24u);

@@ -1,6 +1,8 @@
 #include "vpod/scanner/scanner.hpp"
 #include "vpod/scanner/scene.hpp"
 
+#include "../support/box_surface.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -16,20 +18,6 @@ namespace vpod::scanner {
 namespace {
 
 constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
-
-/// An axis-aligned closed box, outward winding.
-TriangleMesh box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
-    TriangleMesh mesh;
-    mesh.vertices.resize(3, 8);
-    for (int i = 0; i < 8; ++i)
-        mesh.vertices.col(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()),
-            (i & 4 ? hi.z() : lo.z());
-    mesh.triangles.resize(3, 12);
-    mesh.triangles << 0, 0, 4, 4, 0, 0, 2, 2, 0, 0, 1, 1,  //
-        2, 3, 5, 7, 1, 5, 6, 7, 4, 6, 3, 7,                //
-        3, 1, 7, 6, 5, 4, 7, 3, 6, 2, 7, 5;
-    return mesh;
-}
 
 /// The laser with every error switched off: rays land exactly on the surfaces.
 SensorModel ideal_sensor() {
@@ -47,10 +35,10 @@ Eigen::Vector3f point(const Scan& scan, std::size_t i) {
 }
 
 /// A closed room of 10 x 8 x 3 m around the origin, seen from inside (label 1).
-LabeledMesh room() { return {box({-5, -4, 0}, {5, 4, 3}), 1}; }
+LabeledMesh room() { return {test::box_mesh({-5, -4, 0}, {5, 4, 3}), 1}; }
 
 TEST(ScanWorld, FirstHitMeetsABoxAtItsRangeAndLabel) {
-    const std::vector<LabeledMesh> objects{{box({2, -0.5f, 0}, {3, 0.5f, 2}), 7}};
+    const std::vector<LabeledMesh> objects{{test::box_mesh({2, -0.5f, 0}, {3, 0.5f, 2}), 7}};
     const ScanWorld world(objects);
     EXPECT_EQ(world.triangle_count(), 14u);  // the box and the floor's two triangles
     const Eigen::Vector3f eye(0, 0, 1.5f);
@@ -70,10 +58,10 @@ TEST(ScanWorld, FirstHitMeetsABoxAtItsRangeAndLabel) {
 }
 
 TEST(ScanWorld, RefusesBadMeshes) {
-    std::vector<LabeledMesh> objects{{box({0, 0, 0}, {1, 1, 1}), 1}};
+    std::vector<LabeledMesh> objects{{test::box_mesh({0, 0, 0}, {1, 1, 1}), 1}};
     objects[0].mesh.triangles(2, 5) = 8;
     EXPECT_THROW(ScanWorld{objects}, std::invalid_argument);
-    objects[0] = {box({0, 0, 0}, {1, 1, 1}), 1};
+    objects[0] = {test::box_mesh({0, 0, 0}, {1, 1, 1}), 1};
     objects[0].mesh.vertices(1, 3) = std::numeric_limits<float>::quiet_NaN();
     EXPECT_THROW(ScanWorld{objects}, std::invalid_argument);
     objects[0] = {TriangleMesh{}, 1};  // no triangles: allowed, never hit
@@ -137,7 +125,7 @@ TEST(SensorModel, AFarPositionIsRefusedBeforeEmbreeSeesIt) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("/sensor/position"), std::string::npos) << e.what();
     }
-    std::vector<LabeledMesh> objects{{box({0, 0, 0}, {1, 1, 1}), 1}};
+    std::vector<LabeledMesh> objects{{test::box_mesh({0, 0, 0}, {1, 1, 1}), 1}};
     objects[0].mesh.vertices(0, 6) = 2e18f;
     EXPECT_THROW(ScanWorld{objects}, std::invalid_argument);
 }
@@ -164,7 +152,7 @@ TEST(Scan, DefaultSweepIs1081By161RaysWithTheSensorViewpoint) {
 
 TEST(Scan, HitsAKnownBoxFaceAtItsRange) {
     // The face x = 2 spans y in [-0.5, 0.5] and z in [0, 2]; the sensor looks along +x.
-    const std::vector<LabeledMesh> objects{{box({2, -0.5f, 0}, {3, 0.5f, 2}), 4}};
+    const std::vector<LabeledMesh> objects{{test::box_mesh({2, -0.5f, 0}, {3, 0.5f, 2}), 4}};
     const ScanWorld world(objects, false);
     SensorModel s = ideal_sensor();
     s.fov_deg = 10;
@@ -211,7 +199,7 @@ TEST(Scan, NegativeTiltLooksDownAndTheHeadingTurnsTheLine) {
 }
 
 TEST(Scan, RangeNoiseHasTheConfiguredSpread) {
-    const std::vector<LabeledMesh> objects{{box({5, -10, 0}, {6, 10, 4}), 1}};
+    const std::vector<LabeledMesh> objects{{test::box_mesh({5, -10, 0}, {6, 10, 4}), 1}};
     const ScanWorld world(objects, false);
     SensorModel s = ideal_sensor();
     s.range_noise_sigma = 0.02f;
@@ -235,7 +223,7 @@ TEST(Scan, RangeNoiseHasTheConfiguredSpread) {
 }
 
 TEST(Scan, AngularJitterHasTheConfiguredSpread) {
-    const std::vector<LabeledMesh> objects{{box({5, -10, -10}, {6, 10, 10}), 1}};
+    const std::vector<LabeledMesh> objects{{test::box_mesh({5, -10, -10}, {6, 10, 10}), 1}};
     const ScanWorld world(objects, false);
     SensorModel s = ideal_sensor();
     s.angular_jitter_deg = 0.1f;
@@ -257,8 +245,8 @@ TEST(Scan, AngularJitterHasTheConfiguredSpread) {
 
 TEST(Scan, AFullyHiddenObjectGetsNoPoints) {
     // A crate behind a large board, with every error of the laser switched on.
-    const LabeledMesh board{box({1.5f, -1.5f, 0}, {1.6f, 1.5f, 2.5f}), 1};
-    const LabeledMesh crate{box({3, -0.3f, 0}, {3.5f, 0.3f, 0.6f}), 2};
+    const LabeledMesh board{test::box_mesh({1.5f, -1.5f, 0}, {1.6f, 1.5f, 2.5f}), 1};
+    const LabeledMesh crate{test::box_mesh({3, -0.3f, 0}, {3.5f, 0.3f, 0.6f}), 2};
     const std::vector<LabeledMesh> hidden{board, crate}, visible{crate};
     const Scan behind = scan(ScanWorld(hidden), SensorModel{});
     EXPECT_EQ(behind.points_per_label.count(2), 0u);
@@ -269,9 +257,9 @@ TEST(Scan, AFullyHiddenObjectGetsNoPoints) {
 }
 
 TEST(Scan, LabelsMatchTheSurfaceHit) {
-    std::vector<LabeledMesh> objects{{box({2, -2, 0}, {2.5f, -1, 0.8f}), 3},
-                                     {box({3, 0, 0}, {3.4f, 0.6f, 1.2f}), 5},
-                                     {box({1, 1.5f, 0}, {1.8f, 2.5f, 0.5f}), 9}};
+    std::vector<LabeledMesh> objects{{test::box_mesh({2, -2, 0}, {2.5f, -1, 0.8f}), 3},
+                                     {test::box_mesh({3, 0, 0}, {3.4f, 0.6f, 1.2f}), 5},
+                                     {test::box_mesh({1, 1.5f, 0}, {1.8f, 2.5f, 0.5f}), 9}};
     const ScanWorld world(objects);
     SensorModel s;
     s.mixed_pixel_probability = 0;  // mixed pixels float between surfaces
@@ -298,8 +286,8 @@ TEST(Scan, LabelsMatchTheSurfaceHit) {
 }
 
 TEST(Scan, SameSeedSameCloudOnOneAndTwoThreads) {
-    const std::vector<LabeledMesh> objects{room(), {box({2, -0.5f, 0}, {2.6f, 0.5f, 0.9f}), 2},
-                                           {box({-1, 2, 0}, {0, 3, 1.8f}), 3}};
+    const std::vector<LabeledMesh> objects{room(), {test::box_mesh({2, -0.5f, 0}, {2.6f, 0.5f, 0.9f}), 2},
+                                           {test::box_mesh({-1, 2, 0}, {0, 3, 1.8f}), 3}};
     const ScanWorld world(objects);
     const SensorModel s;
     const auto run = [&](int threads) {
@@ -330,8 +318,8 @@ float surface_range(const ScanWorld& world, const Eigen::Vector3f& origin,
 
 TEST(Scan, MixedPixelsAppearOnlyAtDepthEdges) {
     // A post 2 m away in front of a wall 5 m away: depth edges along the post's sides and top.
-    const std::vector<LabeledMesh> objects{{box({2, -0.1f, 0}, {2.2f, 0.1f, 1.6f}), 1},
-                                           {box({5, -10, 0}, {5.5f, 10, 4}), 2}};
+    const std::vector<LabeledMesh> objects{{test::box_mesh({2, -0.1f, 0}, {2.2f, 0.1f, 1.6f}), 1},
+                                           {test::box_mesh({5, -10, 0}, {5.5f, 10, 4}), 2}};
     const ScanWorld world(objects);
     SensorModel s = ideal_sensor();
     s.mixed_pixel_probability = 1;
@@ -406,7 +394,7 @@ TEST(Scan, NoReturnOutsideTheRangesOrAtGrazingIncidence) {
         ASSERT_LE((point(near, i) - s.position).norm(), 6.0f + 1e-4f);
     // A case closer than min_range all round blinds the laser instead of letting it see the room.
     const Eigen::Vector3f half(0.05f, 0.05f, 0.05f);
-    const std::vector<LabeledMesh> objects{{box(s.position - half, s.position + half), 2}, room()};
+    const std::vector<LabeledMesh> objects{{test::box_mesh(s.position - half, s.position + half), 2}, room()};
     s.max_range = 30;
     EXPECT_TRUE(scan(ScanWorld(objects), s).cloud.empty());
     EXPECT_EQ(scan(ScanWorld(std::span(objects).subspan(1)), s).cloud.size(), near.rays_cast);

@@ -7,6 +7,8 @@
 #include "vpod/scanner/scene.hpp"
 #include "vpod/scanner/sensor_profiles.hpp"
 
+#include "../support/box_surface.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -27,19 +29,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-/// An axis-aligned closed box, outward winding.
-TriangleMesh box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
-    TriangleMesh mesh;
-    mesh.vertices.resize(3, 8);
-    for (int i = 0; i < 8; ++i)
-        mesh.vertices.col(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
-    mesh.triangles.resize(3, 12);
-    mesh.triangles << 0, 0, 4, 4, 0, 0, 2, 2, 0, 0, 1, 1,  //
-        2, 3, 5, 7, 1, 5, 6, 7, 4, 6, 3, 7,                //
-        3, 1, 7, 6, 5, 4, 7, 3, 6, 2, 7, 5;
-    return mesh;
-}
-
 /// The profile with every error off: rays land exactly on the surfaces.
 SensorModel ideal(std::string_view profile) {
     SensorModel s = sensor_profile(profile);
@@ -54,7 +43,7 @@ SensorModel ideal(std::string_view profile) {
 }
 
 /// A closed room of 10 x 8 x 3 m around the origin, seen from inside.
-std::vector<LabeledMesh> room() { return {{box({-5, -4, 0}, {5, 4, 3}), 1}}; }
+std::vector<LabeledMesh> room() { return {{test::box_mesh({-5, -4, 0}, {5, 4, 3}), 1}}; }
 
 Eigen::Vector3d direction(const Scan& scan, const SensorModel& s, std::size_t i) {
     return (scan.cloud.points.col(Eigen::Index(i)) - s.position).cast<double>().normalized();
@@ -141,7 +130,7 @@ TEST(SensorProfiles, KinectCastsOneRayPerPixelInsideItsFrustumWithTheCornersAtTh
     s.pitch_deg = 0;
     s.max_range = 10;
     // A wall 2 m ahead fills the whole image: every pixel returns.
-    const std::vector<LabeledMesh> wall{{box({2, -10, -10}, {3, 10, 10}), 1}};
+    const std::vector<LabeledMesh> wall{{test::box_mesh({2, -10, -10}, {3, 10, 10}), 1}};
     const Scan result = scan(ScanWorld(wall, false), s);
     ASSERT_EQ(result.rays_cast, 640u * 480u);
     ASSERT_EQ(result.cloud.size(), 640u * 480u);
@@ -195,7 +184,7 @@ TEST(SensorProfiles, APitchedAndTurnedCameraLooksAlongItsViewpoint) {
 
 /// Sigma of the depth error of a level camera on a wall `distance` ahead.
 double depth_sigma(const SensorModel& camera, float distance) {
-    const std::vector<LabeledMesh> wall{{box({distance, -20, -20}, {distance + 1, 20, 20}), 1}};
+    const std::vector<LabeledMesh> wall{{test::box_mesh({distance, -20, -20}, {distance + 1, 20, 20}), 1}};
     const Scan result = scan(ScanWorld(wall, false), camera);
     EXPECT_GT(result.cloud.size(), result.rays_cast * 9 / 10);
     double sum = 0, sum_squares = 0;
@@ -221,7 +210,7 @@ TEST(SensorProfiles, KinectDepthNoiseGrowsWithDepthSquared) {
     // With the disparity steps too (the profile's), depths lie on 1 / (k step) and the error
     // still grows as depth squared.
     s.inverse_range_step = sensor_profile("kinect").inverse_range_step;
-    const std::vector<LabeledMesh> wall{{box({2, -20, -20}, {3, 20, 20}), 1}};
+    const std::vector<LabeledMesh> wall{{test::box_mesh({2, -20, -20}, {3, 20, 20}), 1}};
     const Scan stepped = scan(ScanWorld(wall, false), s);
     std::set<float> depths;
     for (std::size_t i = 0; i < stepped.cloud.size(); ++i) {
@@ -259,7 +248,7 @@ TEST(SensorProfiles, KinectLosesGrazingFloorAndRandomPixels) {
     // Dark spots: 3 % of the pixels on a wall facing the camera, at random.
     s = sensor_profile("kinect");
     s.pitch_deg = 0;
-    const std::vector<LabeledMesh> wall{{box({2, -10, -10}, {3, 10, 10}), 1}};
+    const std::vector<LabeledMesh> wall{{test::box_mesh({2, -10, -10}, {3, 10, 10}), 1}};
     const Scan spotted = scan(ScanWorld(wall, false), s);
     const double n = double(spotted.rays_cast), p = 0.03;
     EXPECT_NEAR(n - double(spotted.cloud.size()), n * p, 5 * std::sqrt(n * p * (1 - p)));
@@ -285,8 +274,8 @@ TEST(SensorProfiles, TheSensorStandsAtItsHeight) {
 
 TEST(SensorProfiles, EachGivesTheSameCloudOnOneAndTwoThreads) {
     std::vector<LabeledMesh> objects = room();
-    objects.push_back({box({2, -0.5f, 0}, {2.6f, 0.5f, 0.9f}), 2});
-    objects.push_back({box({1.5f, 1, 0}, {2, 2, 1.8f}), 3});
+    objects.push_back({test::box_mesh({2, -0.5f, 0}, {2.6f, 0.5f, 0.9f}), 2});
+    objects.push_back({test::box_mesh({1.5f, 1, 0}, {2, 2, 1.8f}), 3});
     const ScanWorld world(objects);
     for (const SensorProfile& profile : sensor_profiles()) {
         const auto run = [&](int threads) {
