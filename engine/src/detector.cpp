@@ -106,10 +106,6 @@ Detector::Detector(ModelDatabase database, DetectorConfig config)
 void Detector::start() {
     validate_detector_config(config_);
     if (database_.entries.empty()) throw std::invalid_argument("Detector: the model database is empty");
-    if (database_.vfh.rows() != database_.entries.size() || database_.esf.rows() != database_.entries.size())
-        throw std::invalid_argument("Detector: the database has " + std::to_string(database_.vfh.rows()) + " VFH and " +
-                                    std::to_string(database_.esf.rows()) + " ESF rows for " +
-                                    std::to_string(database_.entries.size()) + " entries");
     for (const ModelEntry& entry : database_.entries)
         if (entry.full_model >= database_.full_models.size() || entry.class_id >= database_.classes.size())
             throw std::invalid_argument("Detector: a database entry names a missing full model or class");

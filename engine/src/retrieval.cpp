@@ -42,7 +42,9 @@ RetrievalIndex::RetrievalIndex(const ModelDatabase& database, const RetrievalCon
     validate_retrieval_config(config);
     const std::size_t entries = database.entries.size();
     if (database.vfh.rows() != entries || database.esf.rows() != entries)
-        throw std::invalid_argument("RetrievalIndex: the database does not have one VFH and one ESF row per entry");
+        throw std::invalid_argument("RetrievalIndex: the database has " + std::to_string(database.vfh.rows()) +
+                                    " VFH and " + std::to_string(database.esf.rows()) + " ESF rows for " +
+                                    std::to_string(entries) + " entries");
     if (config.pool == CandidatePool::full_models)
         for (std::size_t e = 0; e < entries; ++e)
             if (database.entries[e].kind == CutKind::full) entry_of_row_.push_back(static_cast<std::uint32_t>(e));

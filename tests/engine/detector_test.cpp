@@ -282,6 +282,19 @@ TEST(DetectorBadInput, BadConfigsAndDatabasesAreRefused) {
     config = {};
     config.decision.min_score = std::numeric_limits<double>::quiet_NaN();
     EXPECT_THROW(Detector(chair_database(), config), std::invalid_argument);
+
+    // One ESF row short of the entries: refused with both counts.
+    ModelDatabase short_esf = chair_database();
+    short_esf.esf = HistogramMatrix(kEsfBins);
+    for (std::size_t row = 0; row + 1 < chair_database().esf.rows(); ++row) short_esf.esf.append(chair_database().esf.row(row));
+    try {
+        Detector detector(std::move(short_esf));
+        ADD_FAILURE() << "a database with an ESF row missing was accepted";
+    } catch (const std::invalid_argument& error) {
+        EXPECT_NE(std::string(error.what()).find(std::to_string(chair_database().esf.rows() - 1) + " ESF rows"),
+                  std::string::npos)
+            << error.what();
+    }
 }
 
 }  // namespace
