@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -210,10 +211,23 @@ MatchCount score_two_way(const Points& cluster, float radius, const Points& mode
     check_visible(model, visible, "score_two_way");
     if (!(radius > 0.0f) || !std::isfinite(radius))
         throw std::invalid_argument("score_two_way: radius must be positive and finite, got " + std::to_string(radius));
+    // Only model points within r of the cluster's bounding box can match (widened by 0.1 % of r
+    // as the grid's cells are): the grid need not hold the rest of the full model.
+    Eigen::Vector3f low = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), high = -low;
+    for (Eigen::Index j = 0; j < cluster.cols(); ++j)
+        if (cluster.col(j).allFinite()) {
+            low = low.cwiseMin(cluster.col(j));
+            high = high.cwiseMax(cluster.col(j));
+        }
+    const float margin = radius * 1.001f;
+    low.array() -= margin;
+    high.array() += margin;
     Indices counted;
     counted.reserve(static_cast<std::size_t>(model.cols()));
     for (Eigen::Index i = 0; i < model.cols(); ++i)
-        if (counts(model, visible, i)) counted.push_back(static_cast<std::uint32_t>(i));
+        if (counts(model, visible, i) && (model.col(i).array() >= low.array()).all() &&
+            (model.col(i).array() <= high.array()).all())
+            counted.push_back(static_cast<std::uint32_t>(i));
     // Each cluster point asks a grid of the visible model points for any one within r, and stops
     // at the first: marking every cluster point around every model point instead visits each
     // cluster point once per model point near it, 50 times over at r = 4 cm on a 1 cm grid.

@@ -100,6 +100,42 @@ TEST_F(HandMade, TwoWayCountsClusterPointsExplained) {
     EXPECT_EQ(score_two_way(cluster, 0.02f, model).matched, 3u);
 }
 
+TEST(Scoring, TwoWayCountsModelPointsRightAtTheClustersEdge) {
+    // Model points exactly r beyond the cluster's outermost points on each axis (exact in
+    // float: the squared distance is r²) explain them; the next float out does not.
+    const float r = 0.25f;
+    const Points cluster = columns({{1.0f, 2.0f, 0.5f}, {1.5f, 2.5f, 1.0f}});
+    const Points touching = columns({{0.75f, 2.0f, 0.5f}, {1.5f, 2.75f, 1.0f}});
+    EXPECT_EQ(score_two_way(cluster, r, touching).matched, 2u);
+    const Points beyond = columns({{std::nextafter(0.75f, 0.0f), 2.0f, 0.5f}, {1.5f, 2.5f, std::nextafter(1.25f, 2.0f)}});
+    EXPECT_EQ(score_two_way(cluster, r, beyond).matched, 0u);
+}
+
+TEST(Scoring, TwoWayAgreesWithBruteForceOnRandomPoints) {
+    std::mt19937 random(5);
+    std::uniform_real_distribution<float> coordinate(-1.0f, 1.0f);
+    Points cluster(3, 800), model(3, 4000);
+    for (Eigen::Index i = 0; i < cluster.cols(); ++i)
+        cluster.col(i) = Eigen::Vector3f(coordinate(random), coordinate(random), coordinate(random)) * 0.5f;
+    for (Eigen::Index i = 0; i < model.cols(); ++i)
+        model.col(i) = Eigen::Vector3f(coordinate(random), coordinate(random), coordinate(random));
+    const float r = 0.06f;
+    std::uint32_t expected = 0;
+    for (Eigen::Index j = 0; j < cluster.cols(); ++j) {
+        bool explained = false;
+        for (Eigen::Index i = 0; i < model.cols() && !explained; ++i) {
+            const Eigen::Vector3f d = model.col(i) - cluster.col(j);
+            explained = (d.x() * d.x() + d.y() * d.y()) + d.z() * d.z() <= r * r;
+        }
+        expected += explained;
+    }
+    const MatchCount count = score_two_way(cluster, r, model);
+    EXPECT_EQ(count.matched, expected);
+    EXPECT_EQ(count.total, 800u);
+    EXPECT_GT(expected, 100u);
+    EXPECT_LT(expected, 800u);
+}
+
 TEST_F(HandMade, RejectsAMaskOfTheWrongSize) {
     const RadiusGrid grid(world, 0.02f);
     const std::vector<std::uint8_t> short_mask{1, 1};

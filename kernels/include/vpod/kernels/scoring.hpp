@@ -6,7 +6,8 @@
 //    stops a small model from scoring well inside a wall;
 //  - evidence: a fraction over fewer than a minimum count of points is reported as 0.
 // One-way queries a RadiusGrid of the world, built once per scan; two-way queries one of the
-// visible model points, built per call, with each of the cluster's points.
+// visible model points near the cluster (within r of its bounding box), built per call, with
+// each of the cluster's points.
 
 #include "vpod/kernels/types.hpp"
 
