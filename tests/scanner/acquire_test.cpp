@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 namespace vpod::scanner {
@@ -113,6 +114,27 @@ TEST(Acquire, PosesFaceTheSensorAtRotationZero) {
     EXPECT_TRUE((pose.linear() * Eigen::Vector3f::UnitX()).isApprox(-Eigen::Vector3f::UnitX(), 1e-6f));
     sensor.yaw_deg = 90;
     EXPECT_TRUE(acquisition_pose(sensor, 2.0, 0.0).translation().isApprox(Eigen::Vector3f(0, 2, 0), 1e-5f));
+}
+
+TEST(ViewNames, NameAViewAndReadBack) {
+    AcquiredView view;
+    view.distance_m = 0.86;
+    view.rotation_deg = 22.5;
+    EXPECT_EQ(view_name("chair", view), "chair_d086_r0225");
+    view.distance_m = 3.37;
+    view.rotation_deg = 337.5;
+    EXPECT_EQ(view_name("stand_desk_d2", view), "stand_desk_d2_d337_r3375");
+
+    const std::optional<ViewName> parsed = parse_view_name("stand_desk_d2_d337_r3375");
+    ASSERT_TRUE(parsed);
+    EXPECT_EQ(parsed->object, "stand_desk_d2");
+    EXPECT_EQ(parsed->distance_cm, 337);
+    EXPECT_EQ(parsed->rotation_decidegrees, 3375);
+
+    // Hand-made model names are no view names.
+    for (const char* other : {"chair", "_d086_r0225", "chair_d86_r0225", "chair_d086_r225", "chair_d086_r02250",
+                              "chair_d086_r022x", "chair_x086_r0225", "chair_d086-r0225", "chair_d+86_r0225"})
+        EXPECT_FALSE(parse_view_name(other)) << other;
 }
 
 }  // namespace

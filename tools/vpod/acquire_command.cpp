@@ -15,7 +15,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -86,12 +85,8 @@ std::string default_name(const AcquireOptions& options) {
     return std::filesystem::path(options.mesh.empty() ? options.object : options.mesh).stem().string();
 }
 
-/// <name>_d086_r0225.pcd: distance in centimetres, rotation in tenths of a degree.
 std::string view_file(const std::string& name, const scanner::AcquiredView& view) {
-    char suffix[32];
-    std::snprintf(suffix, sizeof suffix, "_d%03d_r%04d.pcd", static_cast<int>(std::lround(view.distance_m * 100)),
-                  static_cast<int>(std::lround(view.rotation_deg * 10)));
-    return name + suffix;
+    return scanner::view_name(name, view) + ".pcd";
 }
 
 void run_acquire(const AcquireOptions& options) {

@@ -88,18 +88,14 @@ std::string skipped_summary(const std::vector<std::string>& views) {
     std::vector<std::pair<std::string, Object>> objects;  // in first-skipped order
     std::vector<std::string> others;
     for (const std::string& name : views) {
-        const std::size_t d = name.rfind("_d");
-        int cm = 0, deg10 = 0;
-        char tail = 0;
-        const bool acquired = d != std::string::npos && name.size() == d + 11 &&
-                              std::sscanf(name.c_str() + d, "_d%3d_r%4d%c", &cm, &deg10, &tail) == 2;
-        if (!acquired) {
+        const std::optional<scanner::ViewName> view = scanner::parse_view_name(name);
+        if (!view) {
             others.push_back(name);
             continue;
         }
-        const std::string object = name.substr(0, d);
-        auto it = std::find_if(objects.begin(), objects.end(), [&](const auto& o) { return o.first == object; });
-        if (it == objects.end()) it = objects.insert(objects.end(), {object, Object{0, cm, cm}});
+        const int cm = view->distance_cm;
+        auto it = std::find_if(objects.begin(), objects.end(), [&](const auto& o) { return o.first == view->object; });
+        if (it == objects.end()) it = objects.insert(objects.end(), {view->object, Object{0, cm, cm}});
         ++it->second.views;
         it->second.nearest_cm = std::min(it->second.nearest_cm, cm);
         it->second.farthest_cm = std::max(it->second.farthest_cm, cm);
@@ -230,10 +226,7 @@ std::vector<ModelView> default_views(const std::vector<ObjectSpec>& specs, const
     std::vector<ModelView> views;
     for (std::size_t i = 0; i < specs.size(); ++i)
         for (scanner::AcquiredView& view : acquired[i]) {
-            char suffix[32];
-            std::snprintf(suffix, sizeof suffix, "_d%03d_r%04d", static_cast<int>(std::lround(view.distance_m * 100)),
-                          static_cast<int>(std::lround(view.rotation_deg * 10)));
-            views.push_back({std::string(scanner::class_name(objects[i].object_class)), specs[i].name + suffix,
+            views.push_back({std::string(scanner::class_name(objects[i].object_class)), scanner::view_name(specs[i].name, view),
                              std::move(view.cloud.points), view.cloud.viewpoint.origin.cast<float>(),
                              scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
         }

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -89,6 +91,31 @@ std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfi
             views.push_back(std::move(view));
         }
     return views;
+}
+
+std::string view_name(std::string_view object, const AcquiredView& view) {
+    char suffix[32];
+    std::snprintf(suffix, sizeof suffix, "_d%03d_r%04d", static_cast<int>(std::lround(view.distance_m * 100)),
+                  static_cast<int>(std::lround(view.rotation_deg * 10)));
+    return std::string(object) + suffix;
+}
+
+std::optional<ViewName> parse_view_name(std::string_view name) {
+    constexpr std::size_t kSuffix = 11;  // "_d" 3 digits "_r" 4 digits
+    if (name.size() <= kSuffix) return std::nullopt;
+    const std::string_view suffix = name.substr(name.size() - kSuffix);
+    const auto number = [&](std::size_t first, std::size_t digits) -> std::optional<int> {
+        int value = 0;
+        for (std::size_t i = first; i < first + digits; ++i) {
+            if (suffix[i] < '0' || suffix[i] > '9') return std::nullopt;
+            value = 10 * value + (suffix[i] - '0');
+        }
+        return value;
+    };
+    if (suffix.substr(0, 2) != "_d" || suffix.substr(5, 2) != "_r") return std::nullopt;
+    const std::optional<int> distance = number(2, 3), rotation = number(7, 4);
+    if (!distance || !rotation) return std::nullopt;
+    return ViewName{std::string(name.substr(0, name.size() - kSuffix)), *distance, *rotation};
 }
 
 }  // namespace vpod::scanner

@@ -17,6 +17,9 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace vpod::scanner {
@@ -65,5 +68,18 @@ Eigen::Isometry3f acquisition_pose(const SensorModel& sensor, double distance_m,
 /// for a mesh without triangles, a non-positive or non-finite distance, rotations < 1, or a bad
 /// sensor.
 std::vector<AcquiredView> acquire(const TriangleMesh& object, const AcquireConfig& config = {});
+
+/// A view's name, `<object>_d086_r0225`: the distance in centimetres and the rotation in tenths
+/// of a degree. The stem of `vpod acquire`'s files and the model names of a database.
+std::string view_name(std::string_view object, const AcquiredView& view);
+
+struct ViewName {
+    std::string object;
+    int distance_cm = 0;
+    int rotation_decidegrees = 0;
+};
+
+/// view_name's parts, or nullopt for a name of any other form.
+std::optional<ViewName> parse_view_name(std::string_view name);
 
 }  // namespace vpod::scanner
