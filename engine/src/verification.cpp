@@ -101,9 +101,6 @@ ScanClusters::~ScanClusters() = default;
 ScanClusters::ScanClusters(ScanClusters&&) noexcept = default;
 ScanClusters& ScanClusters::operator=(ScanClusters&&) noexcept = default;
 
-const Eigen::Vector3f& ScanClusters::viewpoint() const noexcept { return impl_->viewpoint; }
-std::size_t ScanClusters::cluster_count() const noexcept { return impl_->clusters.size(); }
-
 VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
                                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
     validate_verification_config(config);

@@ -231,20 +231,9 @@ MatchCount score_two_way(const Points& cluster, float radius, const Points& mode
     // Each cluster point asks a grid of the visible model points for any one within r, and stops
     // at the first: marking every cluster point around every model point instead visits each
     // cluster point once per model point near it, 50 times over at r = 4 cm on a 1 cm grid.
-    // The distance is the same float either way round, so the count is too.
-    const RadiusGrid model_grid(model, radius, &counted);
-    using Range = tbb::blocked_range<Eigen::Index>;
-    return tbb::parallel_reduce(
-        Range(0, cluster.cols(), kGrain), MatchCount{},
-        [&](const Range& r, MatchCount count) {
-            for (Eigen::Index j = r.begin(); j != r.end(); ++j) {
-                if (!cluster.col(j).allFinite()) continue;
-                ++count.total;
-                count.matched += model_grid.any_within(cluster.col(j));
-            }
-            return count;
-        },
-        add_counts);
+    // The distance is the same float either way round, so the count is too: it is the one-way
+    // count with the roles swapped.
+    return score_one_way(RadiusGrid(model, radius, &counted), cluster);
 }
 
 }  // namespace vpod

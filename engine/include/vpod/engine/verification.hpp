@@ -84,9 +84,6 @@ public:
     ScanClusters(ScanClusters&&) noexcept;
     ScanClusters& operator=(ScanClusters&&) noexcept;
 
-    const Eigen::Vector3f& viewpoint() const noexcept;
-    std::size_t cluster_count() const noexcept;
-
 private:
     friend struct ScanClustersAccess;
     struct Impl;
