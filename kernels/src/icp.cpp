@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -108,10 +109,6 @@ void check(const IcpParams& params, const Eigen::Matrix4f& initial) {
         throw std::invalid_argument("align_icp: initial must be a finite rigid transform");
 }
 
-}  // namespace
-
-namespace {
-
 /// Every stride-th point of `points`, stride = ceil(size / max): a fixed subsample, so equal
 /// inputs give equal results.
 std::vector<Eigen::Vector3f> every_nth(const std::vector<Eigen::Vector3f>& points, std::size_t max) {
@@ -122,11 +119,42 @@ std::vector<Eigen::Vector3f> every_nth(const std::vector<Eigen::Vector3f>& point
     return kept;
 }
 
+/// Where a phase of ICP left off: its transform, the pairs evaluated there, the updates made so far
+/// (both phases together) and whether the last one was a small step.
+struct Phase {
+    Eigen::Matrix4d transform;
+    Pairs pairs;
+    std::uint32_t iterations = 0;
+    bool small_step = false;
+};
+
+/// Continues `phase` on `points` until a step moves less than `scale` x the epsilons, fewer than
+/// 3 pairs are left or max_iterations updates have been made in all; each pass evaluates the
+/// transform first, so the pairs are those of the transform it stops at.
+void run_phase(Phase& phase, const std::vector<Eigen::Vector3f>& points, const PointIndex& target, double scale,
+               const IcpParams& params) {
+    for (;;) {
+        phase.pairs = correspond(points, target, phase.transform, params.max_correspondence_distance);
+        if (phase.small_step || phase.pairs.count < 3 || phase.iterations == params.max_iterations) return;
+        const Eigen::Matrix4d motion = fit_motion(phase.pairs, params.motion);
+        phase.transform = motion * phase.transform;
+        ++phase.iterations;
+        phase.small_step = motion.topRightCorner<3, 1>().norm() < scale * params.translation_epsilon &&
+                           rotation_angle_deg(motion.topLeftCorner<3, 3>()) < scale * params.rotation_epsilon_deg;
+    }
+}
+
+/// More pairs, then the smaller squared error; the earlier start keeps ties.
+bool fits_better(const Pairs& a, const Pairs& b) {
+    return a.count != b.count ? a.count > b.count : a.squared_error < b.squared_error;
+}
+
 }  // namespace
 
-IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial,
+IcpResult align_icp(const Points& source, const PointIndex& target, std::span<const Eigen::Matrix4f> starts,
                     const IcpParams& params) {
-    check(params, initial);
+    if (starts.empty()) throw std::invalid_argument("align_icp: at least one initial transform is needed");
+    for (const Eigen::Matrix4f& initial : starts) check(params, initial);
     std::vector<Eigen::Vector3f> finite;
     finite.reserve(static_cast<std::size_t>(source.cols()));
     for (Eigen::Index i = 0; i < source.cols(); ++i)
@@ -134,35 +162,38 @@ IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen:
     const std::vector<Eigen::Vector3f> used = every_nth(finite, params.max_source_points);
     const std::vector<Eigen::Vector3f> coarse = every_nth(used, params.coarse_source_points);
 
-    IcpResult result;
-    result.source_points_used = static_cast<std::uint32_t>(used.size());
-    Eigen::Matrix4d transform = initial.cast<double>();
-    // The coarse phase ends at a step below kCoarseFactor x the epsilons: from there on the
-    // fine points decide where ICP settles.
+    // The coarse phase ends at a step below kCoarseFactor x the epsilons: from there on the fine
+    // points decide where ICP settles. Without a coarse phase the starts compete on the fine one.
     constexpr double kCoarseFactor = 10;
-    bool fine = coarse.size() == used.size();
-    // Each pass evaluates the current transform, so the reported RMS is that of the result.
-    for (bool small_step = false;;) {
-        const Pairs pairs = correspond(fine ? used : coarse, target, transform, params.max_correspondence_distance);
-        if (!fine && (small_step || pairs.count < 3 || result.iterations == params.max_iterations)) {
-            fine = true;
-            small_step = false;
-            continue;
+    const bool two_phase = coarse.size() != used.size();
+    IcpResult result;
+    Phase best;
+    for (std::size_t s = 0; s < starts.size(); ++s) {
+        Phase phase{starts[s].cast<double>(), {}, 0, false};
+        run_phase(phase, two_phase ? coarse : used, target, two_phase ? kCoarseFactor : 1, params);
+        if (s == 0 || fits_better(phase.pairs, best.pairs)) {
+            best = std::move(phase);
+            result.start = static_cast<std::uint32_t>(s);
         }
-        result.transform = transform.cast<float>();
-        result.correspondences = pairs.count;
-        result.rms = pairs.count == 0 ? std::numeric_limits<float>::quiet_NaN()
-                                      : static_cast<float>(std::sqrt(pairs.squared_error / pairs.count));
-        result.converged = small_step;
-        if (fine && (small_step || result.iterations == params.max_iterations || pairs.count < 3)) break;
-        const Eigen::Matrix4d motion = fit_motion(pairs, params.motion);
-        transform = motion * transform;
-        ++result.iterations;
-        const double scale = fine ? 1 : kCoarseFactor;
-        small_step = motion.topRightCorner<3, 1>().norm() < scale * params.translation_epsilon &&
-                     rotation_angle_deg(motion.topLeftCorner<3, 3>()) < scale * params.rotation_epsilon_deg;
     }
+    if (two_phase) {
+        best.small_step = false;
+        run_phase(best, used, target, 1, params);
+    }
+
+    result.transform = best.transform.cast<float>();
+    result.correspondences = best.pairs.count;
+    result.rms = best.pairs.count == 0 ? std::numeric_limits<float>::quiet_NaN()
+                                       : static_cast<float>(std::sqrt(best.pairs.squared_error / best.pairs.count));
+    result.source_points_used = static_cast<std::uint32_t>(used.size());
+    result.iterations = best.iterations;
+    result.converged = best.small_step;
     return result;
+}
+
+IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial,
+                    const IcpParams& params) {
+    return align_icp(source, target, std::span<const Eigen::Matrix4f>(&initial, 1), params);
 }
 
 const char* icp_motion_name(IcpMotion motion) {

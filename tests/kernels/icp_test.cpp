@@ -6,10 +6,13 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <stdexcept>
+#include <vector>
 
 namespace vpod {
 namespace {
@@ -124,6 +127,67 @@ TEST_F(MilkCarton, NoCorrespondencesLeavesTheInitialTransform) {
     EXPECT_EQ(result.correspondences, 0u);
     EXPECT_TRUE(std::isnan(result.rms));
     EXPECT_EQ(result.transform, far);
+}
+
+/// Two walls meeting at a corner, 1 m and 0.5 m long, 0.6 m high: a turn by 180 deg about the
+/// vertical does not map it onto itself.
+Points corner_walls() {
+    std::vector<Eigen::Vector3f> points;
+    for (int h = 0; h <= 12; ++h) {
+        const float z = 0.05f * static_cast<float>(h);
+        for (int i = 0; i <= 40; ++i) points.emplace_back(0.025f * static_cast<float>(i), 0, z);
+        for (int i = 1; i <= 20; ++i) points.emplace_back(0, 0.025f * static_cast<float>(i), z);
+    }
+    Points cloud(3, static_cast<Eigen::Index>(points.size()));
+    for (std::size_t i = 0; i < points.size(); ++i) cloud.col(static_cast<Eigen::Index>(i)) = points[i];
+    return cloud;
+}
+
+TEST(AlignIcp, OfSeveralStartsTheOneThatFitsIsRefined) {
+    // The source is the target turned by 180 deg about the vertical through its centroid; ICP
+    // from the centroid alone stays on the wrong side, a second start turned by 180 deg finds it.
+    const Points target = corner_walls();
+    const Eigen::Vector3f c = centroid(target);
+    const Eigen::Matrix4f turn = (Eigen::Translation3f(c) * Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitZ()) *
+                                  Eigen::Translation3f(-c)).matrix();
+    const Points source = transformed(target, turn);
+    const PointIndex index(target);
+    const IcpParams params{.max_correspondence_distance = 0.1f, .motion = IcpMotion::upright};
+    const std::array<Eigen::Matrix4f, 2> starts{Eigen::Matrix4f::Identity(), turn};
+
+    const IcpResult one = align_icp(source, index, starts[0], params);
+    const IcpResult two = align_icp(source, index, starts, params);
+    EXPECT_GT(rotation_error_deg(one.transform, turn.inverse()), 20.0);
+    EXPECT_EQ(two.start, 1u);
+    EXPECT_LT(rotation_error_deg(two.transform, turn.inverse()), 0.05);
+    EXPECT_LT((two.transform.topRightCorner<3, 1>() - turn.inverse().topRightCorner<3, 1>()).norm(), 1e-3f);
+    EXPECT_EQ(two.correspondences, two.source_points_used);
+    // The order of the starts does not matter, only which fits.
+    const std::array<Eigen::Matrix4f, 2> swapped{turn, Eigen::Matrix4f::Identity()};
+    const IcpResult again = align_icp(source, index, swapped, params);
+    EXPECT_EQ(again.start, 0u);
+    EXPECT_EQ(again.transform, two.transform);
+}
+
+TEST_F(MilkCarton, OneStartIsTheSingleStartIcpAndTiesGoToTheEarlier) {
+    const Eigen::Matrix4f moved = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
+    const Points source = transformed(target, moved);
+    const PointIndex index(target);
+    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
+    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const IcpParams params{.max_correspondence_distance = 0.05f};
+    const IcpResult single = align_icp(source, index, initial, params);
+    const std::array<Eigen::Matrix4f, 2> twice{initial, initial};
+    for (const std::span<const Eigen::Matrix4f> starts : {std::span<const Eigen::Matrix4f>(twice).first(1),
+                                                          std::span<const Eigen::Matrix4f>(twice)}) {
+        const IcpResult result = align_icp(source, index, starts, params);
+        EXPECT_EQ(result.start, 0u);
+        EXPECT_EQ(result.transform, single.transform);
+        EXPECT_EQ(result.correspondences, single.correspondences);
+        EXPECT_EQ(result.iterations, single.iterations);
+        EXPECT_EQ(result.converged, single.converged);
+    }
+    EXPECT_THROW(align_icp(source, index, std::span<const Eigen::Matrix4f>{}, params), std::invalid_argument);
 }
 
 TEST(PointIndex, NearestRespectsTheBoundAndSkipsNaN) {

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <span>
 
 namespace vpod {
 
@@ -94,6 +95,8 @@ struct IcpResult {
     std::uint32_t correspondences = 0;
     std::uint32_t source_points_used = 0;
     std::uint32_t iterations = 0;
+    /// Which of the starts was refined (0 with one initial transform).
+    std::uint32_t start = 0;
     /// True when an update fell below both epsilons; false when max_iterations ran out or
     /// fewer than 3 correspondences were left (no update is possible from there).
     bool converged = false;
@@ -101,10 +104,17 @@ struct IcpResult {
 
 /// Aligns `source` (finite columns; NaN columns skipped) onto the indexed target, starting
 /// from `initial` (e.g. the centroid translation). Throws std::invalid_argument for a
-/// non-positive or non-finite correspondence distance or epsilon, max_source_points or coarse_source_points
-/// < 3, or a
-/// non-finite or non-rigid `initial` (last row not 0 0 0 1).
+/// non-positive or non-finite correspondence distance or epsilon, max_source_points or
+/// coarse_source_points < 3, or a non-finite or non-rigid `initial` (last row not 0 0 0 1).
 IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial = Eigen::Matrix4f::Identity(),
+                    const IcpParams& params = {});
+
+/// The same from several starts (e.g. a model turned about its vertical): each runs the coarse
+/// phase, and the one that ends it with the most correspondences (then the smallest squared
+/// error, then the earlier) is refined; without a coarse phase (coarse_source_points >=
+/// max_source_points or a small source) each runs to the end and the best is kept. One start
+/// gives align_icp's result. Throws as align_icp does, and for no start.
+IcpResult align_icp(const Points& source, const PointIndex& target, std::span<const Eigen::Matrix4f> starts,
                     const IcpParams& params = {});
 
 /// Angle (degrees, 0..180) between the world's up axis z and the image of z under `rotation`:
