@@ -5,8 +5,10 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -69,6 +71,8 @@ void validate_verification_config(const VerificationConfig& c) {
     if (!(c.alignment.icp.max_correspondence_distance > 0) || !std::isfinite(c.alignment.icp.max_correspondence_distance))
         fail("the ICP correspondence distance must be finite and > 0");
     if (c.alignment.icp.coarse_source_points < 3) fail("the ICP coarse phase needs at least 3 points");
+    if (c.alignment.turn_starts < 1 || c.alignment.turn_starts > kMaxTurnStarts)
+        fail("turn_starts must be in [1, " + std::to_string(kMaxTurnStarts) + "]");
     if (!(c.score_radius > 0) || !std::isfinite(c.score_radius)) fail("score_radius must be finite and > 0");
     if (!(c.occlusion.cone_half_angle_deg > 0 && c.occlusion.cone_half_angle_deg <= 10))
         fail("the occlusion cone half-angle must be in (0, 10] degrees");
@@ -126,11 +130,29 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
     const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
     const Eigen::Vector3f cluster_ray = cluster.centroid - scan.viewpoint;
     const float yaw = std::atan2(cluster_ray.y(), cluster_ray.x()) - std::atan2(model_ray.y(), model_ray.x());
-    Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
-                              Eigen::Translation3f(-entry.centroid);
-    // Planar ICP never changes the height: the model's floor goes on the scan's (both z = 0).
-    if (config.icp.motion == IcpMotion::planar) initial.translation().z() = 0;
-    const IcpResult icp = align_icp(database.entry_points(entry_index), *cluster.icp_target, initial.matrix(), config.icp);
+    const std::uint32_t turns = config.turn_starts;
+    if (turns < 1 || turns > kMaxTurnStarts)
+        throw std::invalid_argument("align_candidate: turn_starts must be in [1, " + std::to_string(kMaxTurnStarts) + "]");
+    std::array<Eigen::Matrix4f, 2 * kMaxTurnStarts> starts;
+    std::uint32_t start_count = 0;
+    for (std::uint32_t s = 0; s < turns; ++s) {
+        const float turn = yaw + 2 * std::numbers::pi_v<float> * static_cast<float>(s) / static_cast<float>(turns);
+        Eigen::Affine3f initial = Eigen::Translation3f(cluster.centroid) *
+                                  Eigen::AngleAxisf(turn, Eigen::Vector3f::UnitZ()) * Eigen::Translation3f(-entry.centroid);
+        // Planar ICP never changes the height: the model's floor goes on the scan's (both z = 0).
+        if (config.icp.motion == IcpMotion::planar) initial.translation().z() = 0;
+        starts[start_count++] = initial.matrix();
+    }
+    // A turn is also tried from the model's own height (its floor on the scan's) where the centroids'
+    // heights differ by more than the floor test allows.
+    if (config.floor_starts)
+        for (std::uint32_t s = 0; s < turns; ++s)
+            if (std::abs(starts[s](2, 3)) > config.max_floor_offset) {
+                starts[start_count] = starts[s];
+                starts[start_count++](2, 3) = 0;
+            }
+    const IcpResult icp = align_icp(database.entry_points(entry_index), *cluster.icp_target,
+                                    std::span<const Eigen::Matrix4f>(starts.data(), start_count), config.icp);
 
     Alignment alignment;
     alignment.pose = icp.transform;

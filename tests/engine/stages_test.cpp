@@ -11,7 +11,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 #include <vector>
@@ -193,6 +195,62 @@ TEST(VerifyStages, AModelVerifiesOnItsOwnPoints) {
 
     // Another cluster index is refused: this scan verifies only cluster 0.
     EXPECT_THROW(align_candidate(db, 0, own.scan, 1, AlignmentConfig{}), std::invalid_argument);
+}
+
+TEST(VerifyStages, AModelSeenFromItsOtherSideIsTurnedRoundByASecondStart) {
+    // The cluster is the model turned by 180 deg about its vertical: the bearings agree, so the
+    // bearing-matched start faces the wrong way; the second of two starts faces the right way.
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    const Eigen::Vector3f centre = full.points.rowwise().mean();
+    const Eigen::Affine3f turn = Eigen::Translation3f(centre.x(), centre.y(), 0) *
+                                 Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitZ()) *
+                                 Eigen::Translation3f(-centre.x(), -centre.y(), 0);
+    const Points turned = (turn.linear() * full.points).colwise() + turn.translation();
+    const OwnModelWorld own(full, turned, all_columns(turned));
+    const auto yaw_error_deg = [&](const Alignment& alignment) {
+        const Eigen::Matrix3f error = turn.linear().transpose() * alignment.pose.topLeftCorner<3, 3>();
+        return std::abs(std::atan2(error(1, 0), error(0, 0))) * 180 / std::numbers::pi;
+    };
+    AlignmentConfig config;
+    config.turn_starts = 1;
+    EXPECT_GT(yaw_error_deg(align_candidate(db, 0, own.scan, 0, config)), 20.0);
+    config.turn_starts = 2;
+    const Alignment two = align_candidate(db, 0, own.scan, 0, config);
+    EXPECT_EQ(two.verdict, AlignmentVerdict::aligned);
+    EXPECT_LT(yaw_error_deg(two), 2.0);
+    EXPECT_LT((two.pose.topRightCorner<3, 1>() - turn.translation()).norm(), 0.02f);
+
+    for (const std::uint32_t bad : {0u, kMaxTurnStarts + 1}) {
+        config.turn_starts = bad;
+        EXPECT_THROW(align_candidate(db, 0, own.scan, 0, config), std::invalid_argument);
+        VerificationConfig verification;
+        verification.alignment = config;
+        EXPECT_THROW(validate_verification_config(verification), std::invalid_argument);
+    }
+}
+
+TEST(VerifyStages, AClusterRaisedByAShelfAboveTheModelStartsFromTheFloorToo) {
+    // The cluster is the model and a shelf board above it: its centroid is higher than the
+    // model's by more than max_floor_offset, so the centroid start lifts the model off the floor;
+    // the start from the model's own height pairs every model point and wins.
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    const Eigen::Vector3f centre = db.entries[0].centroid;
+    const Points shelf = test::box_surface({centre.x() - 0.2f, centre.y() - 0.2f, 1.3f}, {0.4f, 0.4f, 0.02f});
+    Points points(3, full.points.cols() + shelf.cols());
+    points << full.points, shelf;
+    const OwnModelWorld own(full, points, all_columns(points));
+    AlignmentConfig config;
+    ASSERT_GT(own.centroids[0].z() - centre.z(), config.max_floor_offset);
+
+    const Alignment from_floor = align_candidate(db, 0, own.scan, 0, config);
+    EXPECT_EQ(from_floor.verdict, AlignmentVerdict::aligned);
+    EXPECT_LT(std::abs(from_floor.floor_offset), 0.01f);
+    EXPECT_LT(((from_floor.pose * centre.homogeneous()).head<3>() - centre).norm(), 0.02f);
+    config.floor_starts = false;
+    const Alignment from_centroid = align_candidate(db, 0, own.scan, 0, config);
+    EXPECT_EQ(from_centroid.verdict, AlignmentVerdict::off_floor);
 }
 
 TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {

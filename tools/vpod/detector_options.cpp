@@ -84,6 +84,14 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->transform(choices({IcpMotion::planar, IcpMotion::upright, IcpMotion::rigid}, icp_motion_name))
         ->default_str(icp_motion_name(icp.motion))
         ->group(align);
+    number("--turn-starts", c.verification.alignment.turn_starts,
+           "ICP starts: the bearing-matched turn and this many - 1 more about the vertical, evenly spaced", align)
+        ->check(whole_number<std::uint32_t>())
+        ->check(CLI::Range(1u, kMaxTurnStarts));
+    command.add_flag("!--no-floor-starts", c.verification.alignment.floor_starts,
+                     "No ICP start from the model's own height where the centroids' heights differ by more than "
+                     "--max-floor-offset")
+        ->group(align);
     number("--max-tilt-deg", c.verification.alignment.max_tilt_deg, "Candidates tilted further from upright are rejected",
            align)
         ->check(kFinite & CLI::Range(0.0, 180.0));
@@ -174,6 +182,8 @@ json detector_config_json(const DetectorConfig& c) {
               {"icp_points", icp.max_source_points},
               {"icp_coarse_points", icp.coarse_source_points},
               {"icp_motion", icp_motion_name(icp.motion)},
+              {"turn_starts", c.verification.alignment.turn_starts},
+              {"floor_starts", c.verification.alignment.floor_starts},
               {"max_tilt_deg", c.verification.alignment.max_tilt_deg},
               {"max_floor_offset_m", c.verification.alignment.max_floor_offset}}},
             {"occlusion",

@@ -24,6 +24,8 @@
 
 namespace vpod {
 
+inline constexpr std::uint32_t kMaxTurnStarts = 8;
+
 struct AlignmentConfig {
     /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
     /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
@@ -43,6 +45,23 @@ struct AlignmentConfig {
         params.motion = IcpMotion::upright;
         return params;
     }();
+    /// ICP starts from this many turns of the bearing-matched model about its vertical, evenly
+    /// spaced (1: the bearing alone; 2: also turned by 180 deg), in [1, kMaxTurnStarts]; every
+    /// start runs ICP's coarse phase and the one that pairs most points is refined (align_icp's
+    /// starts). A chair seen from the front and one seen from behind give like descriptors, and
+    /// so do a desk's two long sides: the retrieved view may be the far side's, which the bearing
+    /// turns the wrong way round.
+    std::uint32_t turn_starts = 2;
+    /// Each turn also starts from the model's own height (its floor on the scan's) when the
+    /// centroids' heights differ by more than max_floor_offset, which the floor test would reject:
+    /// a view of a whole chair matched to a cluster whose lower part is hidden, or the reverse.
+    ///
+    /// Tuned on office30-tune, objects found / false furniture (library database): 1 start
+    /// 44 / 10; 2 turns 46 / 8; 2 turns with floor starts 47 / 8 (the default); 4 turns 48 / 10
+    /// at 4 x ICP's time; 8 turns 47 / 11. Floor starts at every height instead of only past the
+    /// floor test: the same 47 / 8 at 1.2 x the time. A race cut to 1-3 coarse updates per
+    /// start before the best goes on: 46-47 / 5-8 on the tuning set, 7-14 objects fewer held out.
+    bool floor_starts = true;
     /// A result whose rotation tips the model's up axis further than this is rejected
     /// (degrees, in [0, 180]): furniture stands upright.
     double max_tilt_deg = 10;
@@ -129,8 +148,9 @@ struct Alignment {
 /// The matched entry is turned about the vertical through its centroid by the difference of
 /// the bearings under which the model and the cluster were seen (so the cluster is seen from
 /// the side the model was), its centroid moved onto the cluster's, and refined by ICP onto the
-/// cluster's points; then the tilt and floor-offset limits are applied. Cluster c must be one
-/// `clusters` verifies (std::invalid_argument otherwise).
+/// cluster's points from that turn and config.turn_starts - 1 more about the same vertical;
+/// then the tilt and floor-offset limits are applied. Cluster c must be one `clusters`
+/// verifies, and turn_starts in [1, kMaxTurnStarts] (std::invalid_argument otherwise).
 Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, const ScanClusters& clusters,
                           std::size_t c, const AlignmentConfig& config);
 
