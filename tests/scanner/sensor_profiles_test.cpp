@@ -292,6 +292,16 @@ TEST(SensorProfiles, EachGivesTheSameCloudOnOneAndTwoThreads) {
     }
 }
 
+TEST(SensorProfiles, SampleSpacingIsTheGridsMeanAngularStepTimesTheRange) {
+    constexpr double kRadian = std::numbers::pi / 180;
+    // ptu-hokuyo 0.25 x 0.5 deg, sparse-360 1 x 1 deg, the Kinect 57 / 640 x 43 / 480 deg a pixel.
+    EXPECT_NEAR(sample_spacing_m(sensor_profile("ptu-hokuyo"), 3), 3 * std::sqrt(0.25 * 0.5) * kRadian, 1e-6);
+    EXPECT_NEAR(sample_spacing_m(sensor_profile("sparse-360"), 3), 3 * kRadian, 1e-6);
+    EXPECT_NEAR(sample_spacing_m(sensor_profile("kinect"), 2), 2 * std::sqrt(57.0 / 640 * 43.0 / 480) * kRadian, 1e-6);
+    EXPECT_NEAR(sample_spacing_m(sensor_profile("sparse-360"), 6), 2 * sample_spacing_m(sensor_profile("sparse-360"), 3),
+                1e-6);
+}
+
 TEST(SensorProfiles, ValidateNamesTheBadField) {
     const SensorModel kinect = sensor_profile("kinect");
     const auto refused = [&](auto change, const std::string& field) {

@@ -13,8 +13,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -182,6 +184,20 @@ TEST_F(SensorOptions, SynthAndAcquireTakeTheSensor) {
         EXPECT_GT(view["points"].get<std::size_t>(), 20u) << view.dump();
         EXPECT_EQ(view["pitch_deg"], 0);
     }
+}
+
+TEST_F(SensorOptions, DbBuildWidensTheNormalRadiusForASparserSensorUnlessGivenOne) {
+    // sparse-360's returns lie 5.2 cm apart at 3 m: the normals' disc grows to 2 / sqrt(pi) x that.
+    const auto radius = [&](const std::string& options) {
+        const std::filesystem::path db = dir_ / "db.vpod";
+        const RunResult built = run("db build --default --types stool --out " + db.string() + " " + options);
+        EXPECT_EQ(built.status, 0) << built.err;
+        const RunResult info = run("db info --json " + db.string());
+        return nlohmann::json::parse(info.out)["parameters"]["features"]["normal_radius_m"].get<double>();
+    };
+    EXPECT_NEAR(radius("--sensor sparse-360"), 2 / std::sqrt(std::numbers::pi) * 3 * std::numbers::pi / 180, 1e-5);
+    EXPECT_NEAR(radius("--sensor sparse-360 --normal-radius 0.03"), 0.03, 1e-6);
+    EXPECT_NEAR(radius(""), 0.03, 1e-6);
 }
 
 TEST_F(SensorOptions, EvalRefusesASensorForScansItDoesNotMake) {

@@ -19,6 +19,7 @@
 #include "vpod/io/json_text.hpp"
 #include "vpod/scanner/acquire.hpp"
 #include "vpod/scanner/furniture.hpp"
+#include "vpod/scanner/scanner.hpp"
 #include "vpod/scanner/scene.hpp"
 
 #include <nlohmann/json.hpp>
@@ -31,6 +32,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +49,7 @@ struct DbBuildOptions {
     SensorChoice sensor;            ///< --default's acquisition sensor; none: ptu-hokuyo
     std::uint64_t seed = 1;
     DatabaseConfig config;
+    bool normal_radius_given = false;  ///< --normal-radius on the command line
     float leaf_m = 0.01f;
 };
 
@@ -257,6 +260,19 @@ std::string summary(const ModelDatabase& db) {
     return text + (db.classes.empty() ? "" : ")");
 }
 
+/// --default's normal radius where --normal-radius is not given: the recipe's 3 cm, widened for a
+/// sensor whose returns lie farther apart, so that the normals' disc still holds about 4 of them
+/// on a surface 3 m away (radius sqrt(4 / pi) x the spacing): 5.9 cm for sparse-360's 1 deg grid;
+/// ptu-hokuyo (1.7 cm) and the Kinect (0.5 cm) keep 3 cm. On office30-tune with databases
+/// acquired by sparse-360, 3, 4.5, 6 and 8 cm found 13, 14, 17 and 14 of 40 objects (4, 9, 7
+/// and 8 false furniture; candidate recall@8 83, 88, 81, 81 %); the ptu-hokuyo library at 4.5 cm
+/// 44 of 112 against 47, with twice the false furniture.
+float normal_radius_for(const scanner::SensorModel& sensor, float recipe_radius) {
+    constexpr float kRange = 3.0f;
+    const float four_samples = 2 / std::sqrt(std::numbers::pi_v<float>) * scanner::sample_spacing_m(sensor, kRange);
+    return std::max(recipe_radius, four_samples);
+}
+
 void run_build(DbBuildOptions options) {
     if (options.models.empty() == !options.use_default)
         throw CLI::ValidationError("db build", "give exactly one of --models DIR and --default");
@@ -282,6 +298,8 @@ void run_build(DbBuildOptions options) {
     AcquiredViews acquired;
     if (options.use_default) {
         const scanner::SensorModel sensor = chosen_acquisition_sensor(options.sensor, options.seed);
+        if (!options.normal_radius_given)
+            options.config.features.normal_radius_m = normal_radius_for(sensor, options.config.features.normal_radius_m);
         acquired.views = default_views(specs, sensor);
         acquired.sensor = sensor_record(scanner::sensor_to_json(sensor), chosen_profile(options.sensor));
     } else {
@@ -392,8 +410,11 @@ void add_db_command(CLI::App& app) {
         ->capture_default_str()->check(CLI::NonNegativeNumber)->check(kFinite);
     b->add_option("--max-extent", build->config.partial.max_extent_m, "Upper end of t: cutting stops within it (m)")
         ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
-    b->add_option("--normal-radius", build->config.features.normal_radius_m, "Normal estimation radius for the VFHs (m)")
-        ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
+    CLI::Option* normal_radius =
+        b->add_option("--normal-radius", build->config.features.normal_radius_m,
+                      "Normal estimation radius for the VFHs (m); --default widens it for a sensor whose returns "
+                      "are farther apart than 2.7 cm at 3 m")
+            ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--normal-k", build->config.features.normal_k,
                   "Normals from the k nearest points instead of a radius (0: the radius)")
         ->capture_default_str()->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{0}, kMaxNormalNeighbors));
@@ -402,7 +423,10 @@ void add_db_command(CLI::App& app) {
     b->add_option("--min-points", build->config.features.min_points,
                   "Leave out cuts with fewer points (or points with a normal)")
         ->capture_default_str()->check(whole_number<std::size_t>())->check(CLI::Range(std::size_t{2}, std::size_t{1} << 32));
-    threaded_callback(*b, [build] { run_build(*build); });
+    threaded_callback(*b, [build, normal_radius] {
+        build->normal_radius_given = normal_radius->count() > 0;
+        run_build(*build);
+    });
 
     auto info = std::make_shared<DbInfoOptions>();
     CLI::App* i = db->add_subcommand("info", "Classes, counts per class and cut kind, size and parameters");

@@ -188,6 +188,14 @@ std::size_t ray_count(const SensorModel& sensor) {
     return grid.azimuths * grid.lines;
 }
 
+float sample_spacing_m(const SensorModel& sensor, float range_m) {
+    const bool pinhole = sensor.projection == Projection::pinhole;
+    const float across = pinhole ? sensor.hfov_deg / static_cast<float>(sensor.columns) : sensor.step_deg;
+    const float along = pinhole ? sensor.vfov_deg / static_cast<float>(sensor.rows) : sensor.tilt_step_deg;
+    constexpr float kRadiansPerDegree = std::numbers::pi_v<float> / 180;
+    return range_m * std::sqrt(across * along) * kRadiansPerDegree;
+}
+
 std::string_view projection_name(Projection projection) {
     switch (projection) {
         case Projection::nodding: return "nodding";

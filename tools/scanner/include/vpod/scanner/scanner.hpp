@@ -165,6 +165,11 @@ Scan scan(const ScanWorld& world, const SensorModel& sensor);
 /// Rays of one sweep: columns x lines of the grid (pinhole: columns x rows).
 std::size_t ray_count(const SensorModel& sensor);
 
+/// How far apart neighbouring returns lie on a surface facing the sensor at `range_m`: the
+/// geometric mean of the ray grid's two angular steps (pinhole: of a pixel's two angles) times
+/// the range.
+float sample_spacing_m(const SensorModel& sensor, float range_m);
+
 /// The PCD VIEWPOINT of the sensor: its position, and its heading as a rotation about z, then
 /// (pinhole) its pitch about the sensor's y axis, so that the orientation maps +x to the optical
 /// axis.
