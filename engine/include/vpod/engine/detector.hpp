@@ -52,10 +52,11 @@ struct DetectorConfig {
     }();
     RetrievalConfig retrieval;
     VerificationConfig verification;
-    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP, 4 cm score
-    /// radius), objects found / false furniture over its 30 scans, one-way / two-way
-    /// thresholds: 0.7 / 0.75 40 / 6, 0.7 / 0.7 42 / 8, 0.6 / 0.7 44 / 10 (the default),
-    /// 0.5 / 0.7 45 / 11, 0.4 / 0.6 46 / 19; a plateau, 0.55-0.65 / 0.7 all give 43-44 / 10-11.
+    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP from two turns
+    /// and floor starts, 4 cm score radius), objects found / false furniture over its 30 scans,
+    /// one-way / two-way thresholds: 0.7 / 0.75 43 / 5, 0.7 / 0.7 45 / 6, 0.6 / 0.7 47 / 8 (the
+    /// default), 0.5 / 0.7 48 / 9, 0.4 / 0.6 48 / 17; a plateau, 0.55-0.65 / 0.7 give 46-47 / 8-9
+    /// (with ICP from one start, 0.6 / 0.7 gave 44 / 10).
     /// Most false furniture there is real furniture of the right class placed more than 15 cm
     /// or 20 deg off.
     DecisionRule decision;
