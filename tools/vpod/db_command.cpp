@@ -263,7 +263,7 @@ std::string summary(const ModelDatabase& db) {
 /// --default's normal radius where --normal-radius is not given: the recipe's 3 cm, widened for a
 /// sensor whose returns lie farther apart, so that the normals' disc still holds about 4 of them
 /// on a surface 3 m away (radius sqrt(4 / pi) x the spacing): 5.9 cm for sparse-360's 1 deg grid;
-/// ptu-hokuyo (1.7 cm) and the Kinect (0.5 cm) keep 3 cm. On office30-tune with databases
+/// ptu-hokuyo (1.9 cm) and the Kinect (0.5 cm) keep 3 cm. On office30-tune with databases
 /// acquired by sparse-360, 3, 4.5, 6 and 8 cm found 13, 14, 17 and 14 of 40 objects (4, 9, 7
 /// and 8 false furniture; candidate recall@8 83, 88, 81, 81 %); the ptu-hokuyo library at 4.5 cm
 /// 44 of 112 against 47, with twice the false furniture.
