@@ -32,6 +32,13 @@ Points transformed(const Points& points, const Eigen::Matrix4f& t) {
 
 Eigen::Vector3f centroid(const Points& points) { return points.rowwise().mean(); }
 
+/// The detector's first guess: `source` moved so that its centroid lies on the target's.
+Eigen::Matrix4f centroid_start(const Points& source, const Points& target) {
+    Eigen::Matrix4f start = Eigen::Matrix4f::Identity();
+    start.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    return start;
+}
+
 double rotation_error_deg(const Eigen::Matrix4f& a, const Eigen::Matrix4f& b) {
     const Eigen::Matrix3d r = (a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>()).cast<double>();
     return std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0)) / kDegree;
@@ -49,8 +56,7 @@ TEST_F(MilkCarton, RecoversAKnownRigidTransformFromTheCentroidAlignment) {
     const Points source = transformed(target, moved);
     const PointIndex index(target);
     ASSERT_EQ(index.size(), static_cast<std::size_t>(target.cols()));
-    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
-    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const Eigen::Matrix4f initial = centroid_start(source, target);
 
     const IcpResult result = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f});
     const Eigen::Matrix4f expected = moved.inverse();
@@ -70,8 +76,7 @@ TEST_F(MilkCarton, UprightAndPlanarMotionsRecoverATurnAboutZAndNeverTilt) {
     const Eigen::Matrix4f moved = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
     const Points source = transformed(target, moved);
     const PointIndex index(target);
-    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
-    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const Eigen::Matrix4f initial = centroid_start(source, target);
     const Eigen::Matrix4f expected = moved.inverse();
     for (const IcpMotion motion : {IcpMotion::upright, IcpMotion::planar}) {
         SCOPED_TRACE(icp_motion_name(motion));
@@ -106,8 +111,7 @@ TEST_F(MilkCarton, TheCoarsePhaseEndsWhereFineOnlyIcpEnds) {
     const Eigen::Matrix4f moved = rigid({0.1f, 0.2f, 1.0f}, 8.0, {0.02f, -0.01f, 0.01f});
     const Points source = transformed(target, moved);
     const PointIndex index(target);
-    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
-    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const Eigen::Matrix4f initial = centroid_start(source, target);
     const IcpResult two_phase = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f});
     const IcpResult fine_only = align_icp(source, index, initial, {.max_correspondence_distance = 0.05f,
                                                                    .coarse_source_points = 1000});
@@ -173,8 +177,7 @@ TEST_F(MilkCarton, OneStartIsTheSingleStartIcpAndTiesGoToTheEarlier) {
     const Eigen::Matrix4f moved = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
     const Points source = transformed(target, moved);
     const PointIndex index(target);
-    Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
-    initial.topRightCorner<3, 1>() = centroid(target) - centroid(source);
+    const Eigen::Matrix4f initial = centroid_start(source, target);
     const IcpParams params{.max_correspondence_distance = 0.05f};
     const IcpResult single = align_icp(source, index, initial, params);
     const std::array<Eigen::Matrix4f, 2> twice{initial, initial};
