@@ -200,6 +200,47 @@ TEST_F(SensorOptions, DbBuildWidensTheNormalRadiusForASparserSensorUnlessGivenOn
     EXPECT_NEAR(radius(""), 0.03, 1e-6);
 }
 
+TEST_F(SensorOptions, DbBuildFromModelsTakesTheNormalRadiusFromTheManifestsSensor) {
+    const RunResult acquired = run("acquire --builtin stool --sensor sparse-360 --out " + (dir_ / "sparse").string());
+    ASSERT_EQ(acquired.status, 0) << acquired.err;
+    const auto build = [&](const std::filesystem::path& models, const std::string& options) {
+        return run("db build --models " + models.string() + " --out " + (dir_ / "db.vpod").string() + " " + options);
+    };
+    const auto radius = [&] {
+        const RunResult info = run("db info --json " + (dir_ / "db.vpod").string());
+        return nlohmann::json::parse(info.out)["parameters"]["features"]["normal_radius_m"].get<double>();
+    };
+    const double sparse = 2 / std::sqrt(std::numbers::pi) * 3 * std::numbers::pi / 180;
+    ASSERT_EQ(build(dir_ / "sparse", "").status, 0);
+    EXPECT_NEAR(radius(), sparse, 1e-5);
+
+    // A manifest written by hand without a sensor counts as 3 cm; beside the sparse one, the sparser wins.
+    std::filesystem::create_directories(dir_ / "all");
+    const auto rewritten = [&](const std::string& name, const auto& edit) {
+        std::filesystem::copy(dir_ / "sparse", dir_ / "all" / name, std::filesystem::copy_options::recursive);
+        const std::filesystem::path file = dir_ / "all" / name / "manifest.json";
+        nlohmann::json manifest = nlohmann::json::parse(slurp(file));
+        edit(manifest);
+        std::ofstream(file) << manifest.dump();
+    };
+    rewritten("a", [](nlohmann::json& m) { m.erase("sensor"); });
+    ASSERT_EQ(build(dir_ / "all" / "a", "").status, 0);
+    EXPECT_NEAR(radius(), 0.03, 1e-6);
+    rewritten("b", [](nlohmann::json&) {});
+    ASSERT_EQ(build(dir_ / "all", "").status, 0);
+    EXPECT_NEAR(radius(), sparse, 1e-5);
+
+    // A record that is not a sensor is refused, naming the file and the key, unless the radius is given.
+    rewritten("c", [](nlohmann::json& m) { m["sensor"]["step_deg"] = -1; });
+    const RunResult refused = build(dir_ / "all", "");
+    EXPECT_EQ(refused.status, 1) << refused.err;
+    EXPECT_NE(refused.err.find((dir_ / "all" / "c" / "manifest.json").string() + ": /sensor/step_deg"), std::string::npos)
+        << refused.err;
+    EXPECT_NE(refused.err.find("--normal-radius"), std::string::npos) << refused.err;
+    ASSERT_EQ(build(dir_ / "all", "--normal-radius 0.04").status, 0);
+    EXPECT_NEAR(radius(), 0.04, 1e-6);
+}
+
 TEST_F(SensorOptions, EvalRefusesASensorForScansItDoesNotMake) {
     std::filesystem::create_directories(dir_ / "scans");
     std::ofstream(dir_ / "scans" / "a.pcd") << "not read";

@@ -34,6 +34,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -129,14 +130,35 @@ nlohmann::json manifest_sensor(const nlohmann::json& manifest) {
 struct AcquiredViews {
     std::vector<ModelView> views;
     nlohmann::json sensor = kUnknownSensor;
+    /// The sensors as models, one per manifest that records one (none for a manifest written by
+    /// hand without a sensor): what sets the normal radius.
+    std::vector<scanner::SensorModel> sensor_models;
+    /// Why a manifest's sensor record could not be read back, when one could not: the normal
+    /// radius then has to be given.
+    std::string unreadable_sensor;
 };
 
-/// The views of one `vpod acquire` folder, in manifest order; returns its sensor record.
-nlohmann::json read_manifest(const std::filesystem::path& folder, std::vector<ModelView>& views) {
+/// The sensor a manifest records, read back; nullopt when it records none. Throws
+/// std::invalid_argument, naming the file, for a record that is not a sensor.
+std::optional<scanner::SensorModel> manifest_sensor_model(const nlohmann::json& manifest, const std::filesystem::path& file) {
+    const nlohmann::json sensor = manifest.value("sensor", nlohmann::json());
+    if (!sensor.is_object()) return std::nullopt;
+    return scanner::parse_scene_sensor(sensor, file, "/sensor");
+}
+
+/// The views of one `vpod acquire` folder, in manifest order, added to `out` with its sensor;
+/// returns its sensor record.
+nlohmann::json read_manifest(const std::filesystem::path& folder, AcquiredViews& out) {
     const std::filesystem::path manifest = folder / "manifest.json";
     const nlohmann::json json = read_json_file<nlohmann::json>(manifest);
     if (!json.is_object() || !json.contains("scans") || !json["scans"].is_array())
         throw IoError(manifest, "expected an object with a \"scans\" array (as vpod acquire writes)");
+    try {
+        if (std::optional<scanner::SensorModel> sensor = manifest_sensor_model(json, manifest))
+            out.sensor_models.push_back(*sensor);
+    } catch (const std::invalid_argument& error) {
+        if (out.unreadable_sensor.empty()) out.unreadable_sensor = error.what();
+    }
     const std::string object_class = json.value("class", std::string());
     for (const nlohmann::json& scan : json["scans"]) {
         if (!scan.is_object() || !scan.contains("file") || !scan["file"].is_string())
@@ -146,7 +168,7 @@ nlohmann::json read_manifest(const std::filesystem::path& folder, std::vector<Mo
             scan.contains("class") && scan["class"].is_string() ? scan["class"].get<std::string>() : object_class;
         if (view_class.empty()) throw IoError(manifest, file + ": no class");
         const PointCloud cloud = read_cloud(folder / file);
-        views.push_back({view_class, std::filesystem::path(file).stem().string(), cloud.points,
+        out.views.push_back({view_class, std::filesystem::path(file).stem().string(), cloud.points,
                          cloud.viewpoint.origin.cast<float>(), manifest_object_pose(json, scan)});
     }
     return manifest_sensor(json);
@@ -166,7 +188,7 @@ nlohmann::json common_sensor(const std::vector<nlohmann::json>& sensors) {
 AcquiredViews views_from_folder(const std::filesystem::path& dir) {
     AcquiredViews out;
     if (std::filesystem::exists(dir / "manifest.json")) {
-        out.sensor = read_manifest(dir, out.views);
+        out.sensor = read_manifest(dir, out);
         return out;
     }
     std::error_code error;
@@ -177,7 +199,7 @@ AcquiredViews views_from_folder(const std::filesystem::path& dir) {
     std::sort(folders.begin(), folders.end());
     if (folders.empty()) throw IoError(dir, "no manifest.json here or in its subfolders (vpod acquire writes one)");
     std::vector<nlohmann::json> sensors;
-    for (const std::filesystem::path& folder : folders) sensors.push_back(read_manifest(folder, out.views));
+    for (const std::filesystem::path& folder : folders) sensors.push_back(read_manifest(folder, out));
     out.sensor = common_sensor(sensors);
     return out;
 }
@@ -260,17 +282,20 @@ std::string summary(const ModelDatabase& db) {
     return text + (db.classes.empty() ? "" : ")");
 }
 
-/// --default's normal radius where --normal-radius is not given: the recipe's 3 cm, widened for a
-/// sensor whose returns lie farther apart, so that the normals' disc still holds about 4 of them
+/// The normal radius where --normal-radius is not given: the recipe's 3 cm, widened for a sensor
+/// whose returns lie farther apart, so that the normals' disc still holds about 4 of them
 /// on a surface 3 m away (radius sqrt(4 / pi) x the spacing): 5.9 cm for sparse-360's 1 deg grid;
 /// ptu-hokuyo (1.9 cm) and the Kinect (0.5 cm) keep 3 cm. On office30-tune with databases
 /// acquired by sparse-360, 3, 4.5, 6 and 8 cm found 13, 14, 17 and 14 of 40 objects (4, 9, 7
 /// and 8 false furniture; candidate recall@8 83, 88, 81, 81 %); the ptu-hokuyo library at 4.5 cm
 /// 44 of 112 against 47, with twice the false furniture.
-float normal_radius_for(const scanner::SensorModel& sensor, float recipe_radius) {
+/// Views acquired by several sensors take the sparsest one's radius.
+float normal_radius_for(std::span<const scanner::SensorModel> sensors, float recipe_radius) {
     constexpr float kRange = 3.0f;
-    const float four_samples = 2 / std::sqrt(std::numbers::pi_v<float>) * scanner::sample_spacing_m(sensor, kRange);
-    return std::max(recipe_radius, four_samples);
+    float radius = recipe_radius;
+    for (const scanner::SensorModel& sensor : sensors)
+        radius = std::max(radius, 2 / std::sqrt(std::numbers::pi_v<float>) * scanner::sample_spacing_m(sensor, kRange));
+    return radius;
 }
 
 void run_build(DbBuildOptions options) {
@@ -298,12 +323,18 @@ void run_build(DbBuildOptions options) {
     AcquiredViews acquired;
     if (options.use_default) {
         const scanner::SensorModel sensor = chosen_acquisition_sensor(options.sensor, options.seed);
-        if (!options.normal_radius_given)
-            options.config.features.normal_radius_m = normal_radius_for(sensor, options.config.features.normal_radius_m);
         acquired.views = default_views(specs, sensor);
         acquired.sensor = sensor_record(scanner::sensor_to_json(sensor), chosen_profile(options.sensor));
+        acquired.sensor_models = {sensor};
     } else {
         acquired = views_from_folder(options.models);
+    }
+    if (!options.normal_radius_given) {
+        if (!acquired.unreadable_sensor.empty())
+            throw CLI::ValidationError("db build", acquired.unreadable_sensor +
+                                                       " (the sensor sets the normal radius: give --normal-radius to build without it)");
+        options.config.features.normal_radius_m =
+            normal_radius_for(acquired.sensor_models, options.config.features.normal_radius_m);
     }
     const auto read = std::chrono::steady_clock::now();
     ModelDatabase db;
@@ -412,8 +443,8 @@ void add_db_command(CLI::App& app) {
         ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     CLI::Option* normal_radius =
         b->add_option("--normal-radius", build->config.features.normal_radius_m,
-                      "Normal estimation radius for the VFHs (m); --default widens it for a sensor whose returns "
-                      "are farther apart than 2.7 cm at 3 m")
+                      "Normal estimation radius for the VFHs (m); without it, widened for an acquisition sensor "
+                      "(--default's, or the one the manifests record) whose returns are farther apart than 2.7 cm at 3 m")
             ->capture_default_str()->check(CLI::PositiveNumber)->check(kFinite);
     b->add_option("--normal-k", build->config.features.normal_k,
                   "Normals from the k nearest points instead of a radius (0: the radius)")

@@ -381,7 +381,7 @@ Scene parse_scene(const json& value, const std::filesystem::path& file) {
     check.object(value, "");
     check.allow_keys(value, "", {"comment", "sensor", "floor", "objects"});
     Scene scene;
-    scene.sensor = parse_sensor(check, check.required(value, "", "sensor"), "/sensor", SensorKeys::scene);
+    scene.sensor = parse_scene_sensor(check.required(value, "", "sensor"), file, "/sensor");
     if (value.contains("comment")) scene.comment = check.string(value["comment"], "/comment");
     if (value.contains("floor")) {
         if (!value["floor"].is_boolean()) check.fail("/floor", "expected true or false");
@@ -431,6 +431,10 @@ json sensor_to_json(const SensorModel& sensor) {
     if (uses & kPinhole)
         for (const auto& [key, field] : kSensorCounts) value[key] = sensor.*field;
     return value;
+}
+
+SensorModel parse_scene_sensor(const json& value, const std::filesystem::path& file, const std::string& pointer) {
+    return parse_sensor(Checker(file), value, pointer, SensorKeys::scene);
 }
 
 SensorModel parse_sensor_file(const json& value, const std::filesystem::path& file) {

@@ -99,6 +99,10 @@ nlohmann::json scene_to_json(const Scene& scene);
 /// its projection uses (parse_scene refuses the others).
 nlohmann::json sensor_to_json(const SensorModel& sensor);
 
+/// A scene's `sensor` object alone, as sensor_to_json writes it and `vpod acquire` records it in
+/// its manifest. Throws as parse_scene, pointers from `pointer` (the object's place in `file`).
+SensorModel parse_scene_sensor(const nlohmann::json& value, const std::filesystem::path& file, const std::string& pointer);
+
 /// A sensor file (`vpod scan --sensor FILE`): the keys of a scene's `sensor` object except
 /// position, yaw_deg and seed, which come from the scene. The keys apply over the profile that
 /// the optional "profile" key names (default: SensorModel's defaults, the ptu-hokuyo profile),
