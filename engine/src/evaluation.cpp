@@ -240,12 +240,15 @@ std::optional<std::string> classify(const ClusterRecord& cluster, Method method,
     return classify(cluster, method_config(method, detector_rule), threshold);
 }
 
-bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
-    if (!((estimate.position - truth.pose.position).norm() <= kFoundPositionM)) return false;
-    if (truth.symmetry == 0) return true;
+double yaw_error_deg(const FloorPose& estimate, const TruthObject& truth) {
+    if (truth.symmetry == 0) return 0;
     const double period = 2 * std::numbers::pi / truth.symmetry;
     const double difference = std::fmod(std::abs(static_cast<double>(estimate.yaw_rad - truth.pose.yaw_rad)), period);
-    return std::min(difference, period - difference) <= kFoundYawDeg * std::numbers::pi / 180;
+    return std::min(difference, period - difference) * 180 / std::numbers::pi;
+}
+
+bool pose_found(const FloorPose& estimate, const TruthObject& truth) {
+    return (estimate.position - truth.pose.position).norm() <= kFoundPositionM && yaw_error_deg(estimate, truth) <= kFoundYawDeg;
 }
 
 double RecallCounts::recall(std::size_t i) const {

@@ -250,6 +250,17 @@ TEST(PoseFound, PositionAndYawModuloTheObjectsSymmetry) {
     EXPECT_TRUE(pose_found({{2, 1, 0}, 2.0f}, table));
 }
 
+TEST(YawError, IsTheTurnLeftModuloTheSymmetry) {
+    TruthObject chair{1, "chair", {{0, 0, 0}, 0.3f}, 1};
+    EXPECT_NEAR(yaw_error_deg({{}, 0.3f - 30 * kRadPerDeg}, chair), 30, 1e-3);
+    EXPECT_NEAR(yaw_error_deg({{}, 0.3f + 190 * kRadPerDeg}, chair), 170, 1e-3);
+    chair.symmetry = 2;
+    EXPECT_NEAR(yaw_error_deg({{}, 0.3f + 190 * kRadPerDeg}, chair), 10, 1e-3);
+    EXPECT_NEAR(yaw_error_deg({{}, 0.3f + 90 * kRadPerDeg}, chair), 90, 1e-3);
+    chair.symmetry = 0;
+    EXPECT_EQ(yaw_error_deg({{}, 2.0f}, chair), 0);
+}
+
 // ---- object level on hand-made records ----
 
 /// A verified candidate (both scorings) of `object_class` that places the object at `pose`.

@@ -19,6 +19,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace vpod {
 namespace {
@@ -113,13 +114,16 @@ TEST_F(InputFrameCli, ATiltedLoweredScanIsLevelledAndItsChairPosedInTheInputFram
             run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "t.json").string() + " --truth " + truth_file + " " + options);
         EXPECT_EQ(table.status, 0) << table.err;
         EXPECT_NE(table.out.find("furniture found: 1 of 1"), std::string::npos) << table.out;
+        // As evaluation judges it: the object frame the database keeps, mapped by the levelling.
+        EXPECT_NE(table.out.find("within 15 cm and 20 deg of its pose: 1"), std::string::npos) << table.out;
         std::istringstream rows(table.out);
         for (std::string row; std::getline(rows, row);)
-            if (row.ends_with(" correct")) {  // a true positive; its xy error is the column before
+            if (row.ends_with(" correct")) {  // a true positive; its xy error is two columns before
                 std::istringstream fields(row.substr(0, row.size() - 8));
-                std::string field, last;
-                while (fields >> field) last = field;
-                return std::stof(last);
+                std::vector<std::string> columns;
+                for (std::string field; fields >> field;) columns.push_back(field);
+                EXPECT_GE(columns.size(), 2u) << row;
+                return columns.size() < 2 ? 0.0f : std::stof(columns[columns.size() - 2]);
             }
         ADD_FAILURE() << table.out;
         return 0.0f;

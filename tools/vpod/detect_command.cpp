@@ -151,6 +151,20 @@ PointCloud labeled_cloud(const Detector& detector, const PointCloud& scan, const
     return cloud;
 }
 
+/// The object labelled `label` in `objects` (one the truth file lists).
+const TruthObject& truth_of(const std::vector<TruthObject>& objects, std::uint32_t label) {
+    const auto found = std::find_if(objects.begin(), objects.end(), [&](const TruthObject& o) { return o.label == label; });
+    if (found == objects.end()) throw std::logic_error("truth_of: no object labelled " + std::to_string(label));
+    return *found;
+}
+
+/// `object` with its floor pose mapped from the scan's frame by `input_to_world`.
+TruthObject in_world(TruthObject object, const Eigen::Isometry3f& input_to_world) {
+    const Eigen::Vector3f front = input_to_world.linear() * Eigen::Vector3f(std::cos(object.pose.yaw_rad), std::sin(object.pose.yaw_rad), 0);
+    object.pose = {input_to_world * object.pose.position, std::atan2(front.y(), front.x())};
+    return object;
+}
+
 /// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
 /// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
 void print_truth_table(const DetectOptions& options, const json& truth, const Detector& detector, const PointCloud& scan,
@@ -163,10 +177,10 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
         throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
     }
     const std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
-    std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s  %s\n", "cluster", "points", "truth", "seen", "found",
-                "model (cut)", "score", "2-way", "dist", "xy err", "outcome");
+    std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", "cluster", "points", "truth", "seen", "found",
+                "model (cut)", "score", "2-way", "dist", "xy err", "yaw err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
-    int true_positives = 0, false_positives = 0, wrong_class = 0;
+    int true_positives = 0, false_positives = 0, wrong_class = 0, right_poses = 0;
     for (const Detection& detection : result.detections) {
         const ClusterTruth truth_of_cluster = cluster_truth(detection.points, scan.label, truth_objects);
         const std::uint32_t label = truth_of_cluster.object;
@@ -181,7 +195,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
         }
         const Candidate* best = detection.best_candidate();
         std::string model = "-";
-        char score[16] = "-", two_way[16] = "-", distance[16] = "-", error[16] = "-";
+        char score[16] = "-", two_way[16] = "-", distance[16] = "-", error[16] = "-", yaw_error[16] = "-";
         if (best) {
             const ModelEntry& entry = detector.database().entries[best->entry];
             model = detector.database().full_models[best->full_model].name;
@@ -197,14 +211,21 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::true_positive: {
                 ++true_positives;
                 found[label] = true;
-                // Footprint centre of the mapped model against the object's position.
-                const Points m = mapped_model(detector, *best);
-                const Eigen::Vector2f centre = (m.rowwise().minCoeff() + m.rowwise().maxCoeff()).head<2>() / 2;
                 // The truth is in the scan's frame, the model in the world's.
-                const json& p = object->second.at("position");
-                const Eigen::Vector2f truth_xy =
-                    (prepared.input_to_world * Eigen::Vector3f(p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>())).head<2>();
-                std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_xy).norm()));
+                const TruthObject truth_object = in_world(truth_of(truth_objects, label), prepared.input_to_world);
+                if (const std::optional<Eigen::Isometry3f>& object_pose = detector.database().full_models[best->full_model].object_pose) {
+                    // The object's floor pose, as evaluation judges it.
+                    const FloorPose estimate = floor_pose(Eigen::Isometry3f(best->pose) * *object_pose);
+                    std::snprintf(error, sizeof error, "%.2f",
+                                  static_cast<double>((estimate.position - truth_object.pose.position).head<2>().norm()));
+                    std::snprintf(yaw_error, sizeof yaw_error, "%.0f", yaw_error_deg(estimate, truth_object));
+                    if (pose_found(estimate, truth_object)) ++right_poses;
+                } else {
+                    // Without object frames (hand-written manifests): the mapped view's footprint centre.
+                    const Points m = mapped_model(detector, *best);
+                    const Eigen::Vector2f centre = (m.rowwise().minCoeff() + m.rowwise().maxCoeff()).head<2>() / 2;
+                    std::snprintf(error, sizeof error, "%.2f", static_cast<double>((centre - truth_object.pose.position.head<2>()).norm()));
+                }
                 break;
             }
             case ClusterOutcome::wrong_class: ++wrong_class; break;
@@ -212,9 +233,9 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::missed:
             case ClusterOutcome::true_negative: break;
         }
-        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s  %s\n", detection.cluster, detection.points.size(),
+        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", detection.cluster, detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, distance, error,
-                    std::string(cluster_outcome_text(outcome)).c_str());
+                    yaw_error, std::string(cluster_outcome_text(outcome)).c_str());
     }
     int furniture_count = 0;
     for (const auto& [id, object] : objects) {
@@ -225,8 +246,9 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
                         object.at("class").get<std::string>().c_str(),
                         object["visible_fraction"].is_number() ? 100 * object["visible_fraction"].get<double>() : 0.0);
     }
-    std::printf("furniture found: %d of %d; wrong class: %d; false positives: %d\n", true_positives, furniture_count,
-                wrong_class, false_positives);
+    std::printf("furniture found: %d of %d; wrong class: %d; false positives: %d; found within %.0f cm and %.0f deg of its "
+                "pose: %d\n",
+                true_positives, furniture_count, wrong_class, false_positives, 100 * kFoundPositionM, kFoundYawDeg, right_poses);
 }
 
 /// What a user needs to hear about the input before trusting an empty or odd answer: no floor

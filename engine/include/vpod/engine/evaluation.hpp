@@ -309,6 +309,10 @@ struct EvaluationSummary {
 inline constexpr float kFoundPositionM = 0.15f;
 inline constexpr float kFoundYawDeg = 20.0f;
 
+/// How far `estimate`'s yaw is from `truth`'s, modulo its symmetry (degrees, in [0, 180 /
+/// symmetry]; 0 for an object symmetric at any angle).
+double yaw_error_deg(const FloorPose& estimate, const TruthObject& truth);
+
 /// Whether `estimate` is within kFoundPositionM and kFoundYawDeg of `truth`, yaw modulo its
 /// symmetry.
 bool pose_found(const FloorPose& estimate, const TruthObject& truth);
