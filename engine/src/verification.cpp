@@ -46,7 +46,6 @@ struct ScanClustersAccess {
 
 struct VerificationWorld::Impl {
     VerificationConfig config;
-    Eigen::Vector3f viewpoint;
     float floor_z;
     OcclusionScene occlusion;
     RadiusGrid world_grid;
@@ -54,7 +53,6 @@ struct VerificationWorld::Impl {
     Impl(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& view, float floor,
          const VerificationConfig& c)
         : config(c),
-          viewpoint(view),
           floor_z(floor),
           occlusion(world, clusters, view, c.occlusion),
           world_grid(world, c.score_radius) {}
@@ -114,11 +112,6 @@ VerificationWorld::VerificationWorld(const Points& world, std::span<const Indice
 VerificationWorld::~VerificationWorld() = default;
 VerificationWorld::VerificationWorld(VerificationWorld&&) noexcept = default;
 VerificationWorld& VerificationWorld::operator=(VerificationWorld&&) noexcept = default;
-
-const Eigen::Vector3f& VerificationWorld::viewpoint() const noexcept { return impl_->viewpoint; }
-float VerificationWorld::floor_z() const noexcept { return impl_->floor_z; }
-const VerificationConfig& VerificationWorld::config() const noexcept { return impl_->config; }
-std::size_t VerificationWorld::cluster_count() const noexcept { return impl_->occlusion.cluster_count(); }
 
 Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_index, const ScanClusters& clusters,
                           std::size_t c, const AlignmentConfig& config) {

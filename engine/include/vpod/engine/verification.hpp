@@ -125,11 +125,6 @@ public:
     VerificationWorld(VerificationWorld&&) noexcept;
     VerificationWorld& operator=(VerificationWorld&&) noexcept;
 
-    const Eigen::Vector3f& viewpoint() const noexcept;
-    float floor_z() const noexcept;
-    const VerificationConfig& config() const noexcept;
-    std::size_t cluster_count() const noexcept;
-
 private:
     friend struct VerificationWorldAccess;
     struct Impl;
