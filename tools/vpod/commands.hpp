@@ -32,6 +32,10 @@ std::vector<TruthObject> read_truth_objects(const std::filesystem::path& truth_p
 /// The same from a `.gt.json` already read; `truth_path` labels errors.
 std::vector<TruthObject> read_truth_objects(const nlohmann::json& truth, const std::filesystem::path& truth_path);
 
+/// The objects' floor poses moved from the scan's frame into the world's by `input_to_world`
+/// (PreparedScan's), where detections are posed.
+void move_truth_to_world(std::vector<TruthObject>& objects, const Eigen::Isometry3f& input_to_world);
+
 /// `scan.pcd` -> `scan.gt.json`: where a scan's ground truth goes.
 std::filesystem::path ground_truth_path(const std::filesystem::path& cloud);
 

@@ -158,13 +158,6 @@ const TruthObject& truth_of(const std::vector<TruthObject>& objects, std::uint32
     return *found;
 }
 
-/// `object` with its floor pose mapped from the scan's frame by `input_to_world`.
-TruthObject in_world(TruthObject object, const Eigen::Isometry3f& input_to_world) {
-    const Eigen::Vector3f front = input_to_world.linear() * Eigen::Vector3f(std::cos(object.pose.yaw_rad), std::sin(object.pose.yaw_rad), 0);
-    object.pose = {input_to_world * object.pose.position, std::atan2(front.y(), front.x())};
-    return object;
-}
-
 /// The table of detections against `vpod scan`'s ground truth, by evaluation's rule
 /// (cluster_truth: furniture when a chair or table holds more than half of the cluster).
 void print_truth_table(const DetectOptions& options, const json& truth, const Detector& detector, const PointCloud& scan,
@@ -176,7 +169,9 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
     } catch (const json::exception& error) {
         throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
     }
-    const std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
+    // The truth is in the scan's frame, the models in the world's.
+    std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
+    move_truth_to_world(truth_objects, prepared.input_to_world);
     std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", "cluster", "points", "truth", "seen", "found",
                 "model (cut)", "score", "2-way", "dist", "xy err", "yaw err", "outcome");
     std::map<std::uint32_t, bool> found;  // furniture truth id -> detected with its class
@@ -211,8 +206,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::true_positive: {
                 ++true_positives;
                 found[label] = true;
-                // The truth is in the scan's frame, the model in the world's.
-                const TruthObject truth_object = in_world(truth_of(truth_objects, label), prepared.input_to_world);
+                const TruthObject& truth_object = truth_of(truth_objects, label);
                 if (const std::optional<Eigen::Isometry3f>& object_pose = detector.database().full_models[best->full_model].object_pose) {
                     // The object's floor pose, as evaluation judges it.
                     const FloorPose estimate = floor_pose(Eigen::Isometry3f(best->pose) * *object_pose);

@@ -136,6 +136,12 @@ std::vector<TruthObject> read_truth_objects(const json& truth, const fs::path& t
     return objects;
 }
 
+void move_truth_to_world(std::vector<TruthObject>& objects, const Eigen::Isometry3f& input_to_world) {
+    for (TruthObject& object : objects)
+        object.pose = floor_pose(input_to_world * Eigen::Translation3f(object.pose.position) *
+                                 Eigen::AngleAxisf(object.pose.yaw_rad, Eigen::Vector3f::UnitZ()));
+}
+
 namespace {
 
 /// A PCD or PLY with a label field, and the .gt.json `vpod scan` wrote beside it.
@@ -698,9 +704,7 @@ void run_eval(const EvalOptions& options) {
         TruthScan scan = item.is_scene_file() ? scan_scene_file(item.path, options.sensor)
                                               : read_scan_file(item.path, options.read);
         const PreparedScan prepared = prepare_input(options.input, scan.cloud, viewpoint_pose(scan.cloud), item.path.string());
-        for (TruthObject& object : scan.objects)
-            object.pose = floor_pose(prepared.input_to_world * Eigen::Translation3f(object.pose.position) *
-                                     Eigen::AngleAxisf(object.pose.yaw_rad, Eigen::Vector3f::UnitZ()));
+        move_truth_to_world(scan.objects, prepared.input_to_world);
         const DetectionResult result = detector->detect(prepared.points, prepared.sensor_pose);
         json line = scan_record_json(make_scan_record(*detector, result, scan.cloud.label, scan.objects));
         line["config"] = run.fingerprint;
