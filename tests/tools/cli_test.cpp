@@ -26,7 +26,7 @@ class VpodCli : public vpod::test::ScratchDirTest {
 protected:
     RunResult run(const std::string& arguments) const { return vpod::test::run_vpod(arguments, dir_); }
 
-    static std::string data(const std::string& name) { return std::string(VPOD_DATA_DIR) + "/" + name; }
+    static std::string data(const std::string& name) { return (std::filesystem::path(VPOD_DATA_DIR) / name).string(); }
 
 };
 
@@ -263,6 +263,32 @@ TEST_F(VpodCli, AcquireWrites112LabelledViewsAndAManifest) {
         EXPECT_GT(cloud.size(), 100u);
         for (std::uint32_t label : cloud.label) ASSERT_EQ(label, 1u);  // no floor
     }
+}
+
+TEST_F(VpodCli, DbBuildDefaultTakesTheObjectsOfEveryObjectsFolder) {
+    std::filesystem::create_directories(dir_ / "a");
+    std::filesystem::create_directories(dir_ / "b");
+    std::ofstream(dir_ / "a" / "stool.json") << R"({"builtin": "stool", "class": "chair"})";
+    std::ofstream(dir_ / "b" / "tall_stool.json") << R"({"builtin": "stool", "params": {"seat_height": 0.78}, "class": "chair"})";
+    const std::string db = (dir_ / "db.vpod").string();
+    const RunResult built =
+        run("db build --default --objects " + (dir_ / "a").string() + " --objects " + (dir_ / "b").string() + " --out " + db);
+    ASSERT_EQ(built.status, 0) << built.err;
+    const vpod::ModelDatabase database = vpod::load_database(db);
+    ASSERT_EQ(database.full_models.size(), 224u);
+    EXPECT_EQ(database.full_models.front().name.rfind("stool_d", 0), 0u) << "folder a first";
+    EXPECT_EQ(database.full_models.back().name.rfind("tall_stool_d", 0), 0u);
+
+    const RunResult unknown = run("db build --default --objects " + (dir_ / "a").string() + " --objects " +
+                                  (dir_ / "b").string() + " --types tall_stool,desk --out " + db);
+    EXPECT_EQ(unknown.status, 1);
+    EXPECT_NE(unknown.err.find("no object 'desk' (known: stool, tall_stool)"), std::string::npos) << unknown.err;
+
+    std::ofstream(dir_ / "b" / "stool.json") << R"({"builtin": "stool", "class": "chair"})";
+    const RunResult twice =
+        run("db build --default --objects " + (dir_ / "a").string() + " --objects " + (dir_ / "b").string() + " --out " + db);
+    EXPECT_EQ(twice.status, 1);
+    EXPECT_NE(twice.err.find("object 'stool' is in both"), std::string::npos) << twice.err;
 }
 
 TEST_F(VpodCli, AcquireListsTheBuiltinsAndRefusesBadObjects) {

@@ -1,5 +1,6 @@
 // The furniture library that `vpod db build --default` acquires (data/library): one object
-// spec per builtin chair and table type, plus the shipped meshes.
+// spec per builtin chair and table type, plus the shipped meshes; and its variants
+// (data/library-variants): a smaller and a larger instance of each builtin type.
 
 #include "vpod/io/json_text.hpp"
 #include "vpod/scanner/furniture.hpp"
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -49,6 +51,37 @@ TEST(FurnitureLibrary, EverySpecParsesAndBuildsAChairOrATable) {
     for (const scanner::BuiltinType& type : scanner::builtin_types())
         furniture_types += type.object_class != scanner::ObjectClass::other;
     EXPECT_EQ(specs, furniture_types + meshes.size());  // nothing else in the library
+}
+
+const std::filesystem::path kVariants = std::filesystem::path(VPOD_DATA_DIR) / "library-variants";
+
+TEST(FurnitureLibraryVariants, HoldASmallAndALargeInstanceOfEveryBuiltinTypeWithinItsRanges) {
+    std::set<std::string> names;
+    for (const auto& item : std::filesystem::directory_iterator(kVariants)) {
+        ASSERT_EQ(item.path().extension(), ".json") << item.path();
+        const scanner::SceneObject object =
+            scanner::parse_object_spec(read_json_file<nlohmann::json>(item.path()), item.path());
+        const auto* builtin = std::get_if<scanner::BuiltinSource>(&object.source);
+        ASSERT_NE(builtin, nullptr) << item.path();
+        names.insert(item.path().stem().string());
+        const scanner::BuiltinType* type = scanner::find_builtin(builtin->type);
+        ASSERT_NE(type, nullptr) << item.path();
+        EXPECT_EQ(object.object_class, type->object_class) << item.path();
+        EXPECT_FALSE(builtin->params.empty()) << item.path() << ": a variant differs from the library's defaults";
+        for (const auto& [name, value] : builtin->params) {
+            const auto spec = std::find_if(type->params.begin(), type->params.end(),
+                                           [&](const scanner::ParamSpec& p) { return p.name == name; });
+            ASSERT_NE(spec, type->params.end()) << item.path() << ": " << name;
+            EXPECT_GE(value, spec->min) << item.path() << ": " << name;
+            EXPECT_LE(value, spec->max) << item.path() << ": " << name;
+        }
+        EXPECT_GT(scanner::object_mesh(object, item.path(), "").triangle_count(), 0u) << item.path();
+    }
+    std::set<std::string> expected;
+    for (const scanner::BuiltinType& type : scanner::builtin_types())
+        if (type.object_class != scanner::ObjectClass::other)
+            for (const char* size : {"_small", "_large"}) expected.insert(type.name + size);
+    EXPECT_EQ(names, expected);
 }
 
 }  // namespace

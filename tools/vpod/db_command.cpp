@@ -45,7 +45,7 @@ struct DbBuildOptions {
     std::string models, out;
     bool use_default = false;
     bool reference = false;         ///< the paper's two objects instead of the library
-    std::string objects;            ///< another folder of object specs; "" for the shipped one
+    std::vector<std::string> objects;  ///< other folders of object specs, all of them; none: the shipped one
     std::vector<std::string> types;  ///< spec names to keep; empty keeps all
     SensorChoice sensor;            ///< --default's acquisition sensor; none: ptu-hokuyo
     std::uint64_t seed = 1;
@@ -210,17 +210,28 @@ struct ObjectSpec {
     std::filesystem::path file;
 };
 
-/// The object specs (*.json) of `folder` by name, or of them those named in `types`, in the
-/// folder's order. Throws CLI::ValidationError for a name not there, listing those that are.
-std::vector<ObjectSpec> object_specs(const std::filesystem::path& folder, const std::vector<std::string>& types) {
+/// The object specs (*.json) of `folders` by name, folder after folder, or of them those named in
+/// `types`. Throws CLI::ValidationError for a name not there, listing those that are, and for a
+/// name in two folders (its views would be named alike).
+std::vector<ObjectSpec> object_specs(const std::vector<std::filesystem::path>& folders, const std::vector<std::string>& types) {
     std::vector<ObjectSpec> specs;
-    std::error_code error;
-    for (const auto& item : std::filesystem::directory_iterator(folder, error))
-        if (item.path().extension() == ".json" && item.is_regular_file())
-            specs.push_back({item.path().stem().string(), item.path()});
-    if (error) throw IoError(folder, "cannot list the folder: " + error.message());
-    std::sort(specs.begin(), specs.end(), [](const ObjectSpec& a, const ObjectSpec& b) { return a.name < b.name; });
-    if (specs.empty()) throw IoError(folder, "no object spec (*.json) here");
+    for (const std::filesystem::path& folder : folders) {
+        std::vector<ObjectSpec> here;
+        std::error_code error;
+        for (const auto& item : std::filesystem::directory_iterator(folder, error))
+            if (item.path().extension() == ".json" && item.is_regular_file())
+                here.push_back({item.path().stem().string(), item.path()});
+        if (error) throw IoError(folder, "cannot list the folder: " + error.message());
+        if (here.empty()) throw IoError(folder, "no object spec (*.json) here");
+        std::sort(here.begin(), here.end(), [](const ObjectSpec& a, const ObjectSpec& b) { return a.name < b.name; });
+        for (const ObjectSpec& spec : here) {
+            const auto twin = std::find_if(specs.begin(), specs.end(), [&](const ObjectSpec& s) { return s.name == spec.name; });
+            if (twin != specs.end())
+                throw CLI::ValidationError("--objects", "object '" + spec.name + "' is in both " + twin->file.parent_path().string() +
+                                                            " and " + folder.string());
+            specs.push_back(spec);
+        }
+    }
     if (types.empty()) return specs;
     std::string known;
     for (const ObjectSpec& spec : specs) known += (known.empty() ? "" : ", ") + spec.name;
@@ -229,7 +240,7 @@ std::vector<ObjectSpec> object_specs(const std::filesystem::path& folder, const 
         if (std::find(types.begin(), types.end(), spec.name) != types.end()) chosen.push_back(spec);
     for (const std::string& type : types)
         if (std::none_of(specs.begin(), specs.end(), [&](const ObjectSpec& spec) { return spec.name == type; }))
-            throw CLI::ValidationError("--types", "no object '" + type + "' in " + folder.string() + " (known: " + known + ")");
+            throw CLI::ValidationError("--types", "no object '" + type + "' (known: " + known + ")");
     return chosen;
 }
 
@@ -309,8 +320,8 @@ void run_build(DbBuildOptions options) {
     options.config.features.voxel_grid = options.leaf_m > 0 ? std::optional<VoxelGridParams>(VoxelGridParams{options.leaf_m, 1})
                                                    : std::nullopt;
     const std::filesystem::path models = options.models;
-    const std::filesystem::path objects =
-        !options.objects.empty() ? options.objects : options.reference ? VPOD_REFERENCE_DIR : VPOD_LIBRARY_DIR;
+    std::vector<std::filesystem::path> objects(options.objects.begin(), options.objects.end());
+    if (objects.empty()) objects.push_back(options.reference ? VPOD_REFERENCE_DIR : VPOD_LIBRARY_DIR);
     const auto start = std::chrono::steady_clock::now();
     std::vector<NamedPath> inputs{{"--models", models / "manifest.json"}};
     std::vector<ObjectSpec> specs;
@@ -427,7 +438,8 @@ void add_db_command(CLI::App& app) {
     b->add_flag("--reference", build->reference,
                 "With --default: the paper's setting, its reference chair and table alone (data/reference)");
     b->add_option("--objects", build->objects,
-                  "With --default: a folder of object specs (*.json, as vpod acquire --object reads) instead")
+                  "With --default: a folder of object specs (*.json, as vpod acquire --object reads) instead; "
+                  "repeated, the objects of every folder (e.g. --objects data/library --objects data/library-sizes)")
         ->excludes("--reference");
     b->add_option("--types", build->types, "With --default: only these objects, by spec name (e.g. office_chair,desk)")
         ->delimiter(',');
