@@ -8,6 +8,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -21,12 +22,21 @@ double ms_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+/// The largest finite z of `points`; -infinity for none.
+float highest_z(const Points& points) {
+    float top = -std::numeric_limits<float>::infinity();
+    for (Eigen::Index i = 0; i < points.cols(); ++i)
+        if (std::isfinite(points(2, i))) top = std::max(top, points(2, i));
+    return top;
+}
+
 }  // namespace
 
 struct ScanClusters::Impl {
     struct Cluster {
         Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
         Points points;
+        float top = 0;  ///< the highest z of its points
         std::unique_ptr<PointIndex> icp_target;
     };
 
@@ -66,6 +76,7 @@ void validate_verification_config(const VerificationConfig& c) {
     const auto fail = [](const std::string& what) { throw std::invalid_argument("verification: " + what); };
     if (!(c.alignment.max_tilt_deg >= 0 && c.alignment.max_tilt_deg <= 180)) fail("max_tilt_deg must be in [0, 180]");
     if (!(c.alignment.max_floor_offset >= 0)) fail("max_floor_offset must be >= 0");
+    if (!(c.alignment.max_top_difference >= 0)) fail("max_top_difference must be >= 0");
     if (!(c.alignment.icp.max_correspondence_distance > 0) || !std::isfinite(c.alignment.icp.max_correspondence_distance))
         fail("the ICP correspondence distance must be finite and > 0");
     if (c.alignment.icp.coarse_source_points < 3) fail("the ICP coarse phase needs at least 3 points");
@@ -95,6 +106,7 @@ ScanClusters::ScanClusters(const Points& world, std::span<const Indices> cluster
         cluster.centroid = centroids[c];
         if (!verified[c]) return;
         cluster.points = select_points(world, clusters[c]);
+        cluster.top = highest_z(cluster.points);
         cluster.icp_target = std::make_unique<PointIndex>(cluster.points);
     });
 }
@@ -119,6 +131,16 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
     const auto& cluster = scan.verified(c);
     const ModelEntry& entry = database.entries.at(entry_index);
     const FullModel& full = database.full_models.at(entry.full_model);
+    const Points source = database.entry_points(entry_index);
+
+    // Tops too far apart to meet with the model on the floor: rejected without an ICP.
+    Alignment alignment;
+    const float top_difference = cluster.top - highest_z(source);
+    if (!(std::abs(top_difference) <= config.max_top_difference)) {
+        alignment.floor_offset = top_difference;
+        alignment.verdict = AlignmentVerdict::off_floor;
+        return alignment;
+    }
 
     const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
     const Eigen::Vector3f cluster_ray = cluster.centroid - scan.viewpoint;
@@ -144,10 +166,9 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
                 starts[start_count] = starts[s];
                 starts[start_count++](2, 3) = 0;
             }
-    const IcpResult icp = align_icp(database.entry_points(entry_index), *cluster.icp_target,
-                                    std::span<const Eigen::Matrix4f>(starts.data(), start_count), config.icp);
+    const IcpResult icp =
+        align_icp(source, *cluster.icp_target, std::span<const Eigen::Matrix4f>(starts.data(), start_count), config.icp);
 
-    Alignment alignment;
     alignment.pose = icp.transform;
     alignment.tilt_deg = tilt_from_upright_deg(icp.transform.topLeftCorner<3, 3>());
     if (icp.correspondences < 3) return alignment;  // icp_failed

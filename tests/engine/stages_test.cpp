@@ -243,6 +243,7 @@ TEST(VerifyStages, AClusterRaisedByAShelfAboveTheModelStartsFromTheFloorToo) {
     const OwnModelWorld own(full, points, all_columns(points));
     AlignmentConfig config;
     ASSERT_GT(own.centroids[0].z() - centre.z(), config.max_floor_offset);
+    config.max_top_difference = std::numeric_limits<float>::infinity();  // the shelf is the cluster's top
 
     const Alignment from_floor = align_candidate(db, 0, own.scan, 0, config);
     EXPECT_EQ(from_floor.verdict, AlignmentVerdict::aligned);
@@ -251,6 +252,39 @@ TEST(VerifyStages, AClusterRaisedByAShelfAboveTheModelStartsFromTheFloorToo) {
     config.floor_starts = false;
     const Alignment from_centroid = align_candidate(db, 0, own.scan, 0, config);
     EXPECT_EQ(from_centroid.verdict, AlignmentVerdict::off_floor);
+}
+
+TEST(VerifyStages, TopsTooFarApartAreRejectedBeforeIcp) {
+    // The shelf board above the chair is the cluster's top, 0.4 m above the model's: standing on
+    // the floor the model cannot reach it, and no ICP is run.
+    const ModelDatabase& db = chair_database();
+    const FullModel& full = db.full_models[0];
+    const float model_top = full.points.row(2).maxCoeff();
+    const Eigen::Vector3f centre = db.entries[0].centroid;
+    const Points shelf = test::box_surface({centre.x() - 0.2f, centre.y() - 0.2f, model_top + 0.38f}, {0.4f, 0.4f, 0.02f});
+    Points points(3, full.points.cols() + shelf.cols());
+    points << full.points, shelf;
+    const OwnModelWorld own(full, points, all_columns(points));
+    AlignmentConfig config;
+    const Alignment rejected = align_candidate(db, 0, own.scan, 0, config);
+    EXPECT_EQ(rejected.verdict, AlignmentVerdict::off_floor);
+    EXPECT_NEAR(rejected.floor_offset, 0.40f, 1e-4f);
+    EXPECT_TRUE(rejected.pose.isIdentity());
+
+    // Allowed that far, ICP runs, and the start from the floor aligns the chair under the shelf.
+    config.max_top_difference = 0.41f;
+    const Alignment tried = align_candidate(db, 0, own.scan, 0, config);
+    EXPECT_EQ(tried.verdict, AlignmentVerdict::aligned);
+    EXPECT_LT(std::abs(tried.floor_offset), 0.01f);
+    // The model's own cluster has its top.
+    const OwnModelWorld alone(full, full.points, all_columns(full.points));
+    EXPECT_EQ(align_candidate(db, 0, alone.scan, 0, AlignmentConfig{}).verdict, AlignmentVerdict::aligned);
+
+    VerificationConfig verification;
+    verification.alignment.max_top_difference = -0.1f;
+    EXPECT_THROW(validate_verification_config(verification), std::invalid_argument);
+    verification.alignment.max_top_difference = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(validate_verification_config(verification), std::invalid_argument);
 }
 
 TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {

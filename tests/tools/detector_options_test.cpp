@@ -31,7 +31,8 @@ using test::slurp;
 /// Non-default values for options of every stage.
 const std::string kOptions =
     "--top-k 5 --min-score 0.5 --min-two-way-score 0.4 --score-radius 0.025 --max-tilt-deg 12 "
-    "--max-floor-offset 0.12 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 --cluster-tolerance 0.09";
+    "--max-floor-offset 0.12 --max-top-difference 0.35 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 "
+    "--cluster-tolerance 0.09";
 
 class DetectorOptionsCli : public test::ScratchDirTest {
 protected:
@@ -106,6 +107,7 @@ TEST_F(DetectorOptionsCli, EvalAndDetectGiveTheSameOutcomesForTheSameOptions) {
     EXPECT_EQ(summary.at("configuration").at("retrieval").at("top_k"), 5);
     EXPECT_FLOAT_EQ(summary.at("configuration").at("score_radius_m").get<float>(), 0.025f);
     EXPECT_EQ(summary.at("configuration").at("decision").at("min_evidence"), 80);
+    EXPECT_FLOAT_EQ(summary.at("configuration").at("alignment").at("max_top_difference_m").get<float>(), 0.35f);
     EXPECT_NE(slurp(dir_ / "eval" / "report.md").find(summary.at("fingerprint").get<std::string>()), std::string::npos);
 }
 
@@ -184,7 +186,8 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
     const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
     for (const std::string bad : {"--top-k 0", "--top-k 100000", "--min-score 1.5", "--score-radius 0",
                                   "--score-radius nan", "--ground-z nan", "--max-tilt-deg 200", "--occlusion-cone-deg 0",
-                                  "--threads -1", "--icp-points 2", "--max-distance -1", "--vfh-weight 0",
+                                  "--threads -1", "--icp-points 2", "--max-distance -1", "--max-distance nan",
+                                  "--max-top-difference -0.1", "--max-top-difference nan", "--vfh-weight 0",
                                   "--ranking best", "--icp-motion free"}) {
         const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
         EXPECT_EQ(result.status, 1) << bad;

@@ -63,8 +63,9 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->group(retrieve);
     number("--vfh-weight", c.retrieval.vfh_weight, "The VFH distance's weight in the fused ranking", retrieve)
         ->check(kFinite & CLI::PositiveNumber);
-    number("--max-distance", c.retrieval.max_distance, "Candidates farther (the ranking's chi-squared) are dropped", retrieve)
-        ->check(CLI::NonNegativeNumber);
+    number("--max-distance", c.retrieval.max_distance,
+           "Candidates farther (the ranking's chi-squared) are dropped (inf: none)", retrieve)
+        ->check(kLimit);
 
     const char* align = "Detector: alignment";
     IcpParams& icp = c.verification.alignment.icp;
@@ -98,6 +99,9 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
     number("--max-floor-offset", c.verification.alignment.max_floor_offset,
            "Candidates moved further up or down are rejected (m)", align)
         ->check(kFinite & CLI::NonNegativeNumber);
+    number("--max-top-difference", c.verification.alignment.max_top_difference,
+           "Candidates whose top and the cluster's differ by more are rejected before ICP (m; inf: none)", align)
+        ->check(kLimit);
 
     const char* verify = "Detector: occlusion and scoring";
     number("--occlusion-cone-deg", c.verification.occlusion.cone_half_angle_deg, "Line-of-sight cone half-angle", verify)
@@ -185,7 +189,8 @@ json detector_config_json(const DetectorConfig& c) {
               {"turn_starts", c.verification.alignment.turn_starts},
               {"floor_starts", c.verification.alignment.floor_starts},
               {"max_tilt_deg", c.verification.alignment.max_tilt_deg},
-              {"max_floor_offset_m", c.verification.alignment.max_floor_offset}}},
+              {"max_floor_offset_m", c.verification.alignment.max_floor_offset},
+              {"max_top_difference_m", c.verification.alignment.max_top_difference}}},
             {"occlusion",
              {{"cone_half_angle_deg", c.verification.occlusion.cone_half_angle_deg},
               {"min_gap_m", c.verification.occlusion.min_gap}}},

@@ -31,6 +31,18 @@ inline const CLI::Validator kFinite(
     },
     "FINITE", "finite");
 
+/// A limit: a number >= 0, or inf for none (CLI::NonNegativeNumber refuses inf); NaN refused.
+inline const CLI::Validator kLimit(
+    [](std::string& text) -> std::string {
+        double value = 0;
+        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
+        const char* end = text.data() + text.size();
+        const auto [stop, error] = std::from_chars(begin, end, value);
+        if (error == std::errc() && stop == end && !(value >= 0)) return "value " + text + " must be >= 0 (inf: no limit)";
+        return {};  // not a number at all: CLI11's conversion says so
+    },
+    "LIMIT", "a limit >= 0 or inf");
+
 /// A whole number in decimal digits that fits T: no sign, exponent or wrap-around.
 template <class T>
 CLI::Validator whole_number() {

@@ -70,6 +70,14 @@ struct AlignmentConfig {
     /// model's centroid) is rejected. Without it a chair-back model fits a board standing on
     /// the floor with the rest of the chair sunk below it, out of sight.
     float max_floor_offset = 0.10f;
+    /// A candidate whose entry's top and the cluster's top differ by more than this (metres,
+    /// >= 0; infinity: never) is rejected as off_floor before ICP, its floor_offset the tops'
+    /// difference: standing on the floor the model cannot meet the cluster. Furniture is seen
+    /// from above, so a cluster keeps its object's top, and every cut keeps its view's. Such
+    /// candidates are most of those ICP would reject: on office30-tune objects found / false
+    /// furniture stay 47 / 8 (and the same over the threshold grid) at 0.3 m, against 45 / 7
+    /// at 0.2 m, while ICP's time on office_05 falls from 76 to 43 ms (summed, 2 threads).
+    float max_top_difference = 0.30f;
 };
 
 struct VerificationConfig {
@@ -136,7 +144,9 @@ struct Alignment {
     /// Full model points (as stored in the database) -> world.
     Eigen::Matrix4f pose = Eigen::Matrix4f::Identity();
     double tilt_deg = 0;
-    float floor_offset = 0;  ///< vertical move of the matched model's centroid (metres)
+    /// Vertical move of the matched model's centroid (metres); for a candidate rejected before
+    /// ICP (max_top_difference), the cluster's top less the entry's, and the pose is identity.
+    float floor_offset = 0;
     AlignmentVerdict verdict = AlignmentVerdict::icp_failed;
 };
 
@@ -144,7 +154,8 @@ struct Alignment {
 /// the bearings under which the model and the cluster were seen (so the cluster is seen from
 /// the side the model was), its centroid moved onto the cluster's, and refined by ICP onto the
 /// cluster's points from that turn and config.turn_starts - 1 more about the same vertical;
-/// then the tilt and floor-offset limits are applied. Cluster c must be one `clusters`
+/// then the tilt and floor-offset limits are applied. Tops further apart than
+/// config.max_top_difference are rejected first, without ICP. Cluster c must be one `clusters`
 /// verifies, and turn_starts in [1, kMaxTurnStarts] (std::invalid_argument otherwise).
 Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, const ScanClusters& clusters,
                           std::size_t c, const AlignmentConfig& config);
