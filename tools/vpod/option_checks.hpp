@@ -15,18 +15,31 @@
 
 namespace vpod::cli {
 
+/// `text` read as a double, a leading '+' allowed (std::from_chars takes none); `whole` is
+/// whether the number is all of the text.
+struct ReadNumber {
+    double value = 0;
+    std::errc error{};
+    bool whole = false;
+};
+inline ReadNumber read_number(const std::string& text) {
+    ReadNumber number;
+    const char* end = text.data() + text.size();
+    const auto [stop, error] = std::from_chars(text.data() + (text.starts_with('+') ? 1 : 0), end, number.value);
+    number.error = error;
+    number.whole = stop == end;
+    return number;
+}
+
 /// A number that is neither NaN nor infinite, nor beyond float's range (which would make the
 /// float options infinite).
 inline const CLI::Validator kFinite(
     [](std::string& text) -> std::string {
-        double value = 0;
-        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
-        const char* end = text.data() + text.size();
-        const auto [stop, error] = std::from_chars(begin, end, value);
+        const auto [value, error, whole] = read_number(text);
         if (error == std::errc::result_out_of_range ||
             (error == std::errc() && std::abs(value) > std::numeric_limits<float>::max()))
             return "value " + text + " is out of range";
-        if (error == std::errc() && stop == end && !std::isfinite(value)) return "value " + text + " is not finite";
+        if (error == std::errc() && whole && !std::isfinite(value)) return "value " + text + " is not finite";
         return {};  // not a number at all: CLI11's conversion says so
     },
     "FINITE", "finite");
@@ -34,11 +47,8 @@ inline const CLI::Validator kFinite(
 /// A limit: a number >= 0, or inf for none (CLI::NonNegativeNumber refuses inf); NaN refused.
 inline const CLI::Validator kLimit(
     [](std::string& text) -> std::string {
-        double value = 0;
-        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
-        const char* end = text.data() + text.size();
-        const auto [stop, error] = std::from_chars(begin, end, value);
-        if (error == std::errc() && stop == end && !(value >= 0)) return "value " + text + " must be >= 0 (inf: no limit)";
+        const auto [value, error, whole] = read_number(text);
+        if (error == std::errc() && whole && !(value >= 0)) return "value " + text + " must be >= 0 (inf: no limit)";
         return {};  // not a number at all: CLI11's conversion says so
     },
     "LIMIT", "a limit >= 0 or inf");
