@@ -68,12 +68,12 @@ TEST(FurnitureLibraryVariants, HoldASmallAndALargeInstanceOfEveryBuiltinTypeWith
         ASSERT_NE(type, nullptr) << item.path();
         EXPECT_EQ(object.object_class, type->object_class) << item.path();
         EXPECT_FALSE(builtin->params.empty()) << item.path() << ": a variant differs from the library's defaults";
-        for (const auto& [name, value] : builtin->params) {
+        for (const auto& param : builtin->params) {
             const auto spec = std::find_if(type->params.begin(), type->params.end(),
-                                           [&](const scanner::ParamSpec& p) { return p.name == name; });
-            ASSERT_NE(spec, type->params.end()) << item.path() << ": " << name;
-            EXPECT_GE(value, spec->min) << item.path() << ": " << name;
-            EXPECT_LE(value, spec->max) << item.path() << ": " << name;
+                                           [&](const scanner::ParamSpec& p) { return p.name == param.first; });
+            ASSERT_NE(spec, type->params.end()) << item.path() << ": " << param.first;
+            EXPECT_GE(param.second, spec->min) << item.path() << ": " << param.first;
+            EXPECT_LE(param.second, spec->max) << item.path() << ": " << param.first;
         }
         EXPECT_GT(scanner::object_mesh(object, item.path(), "").triangle_count(), 0u) << item.path();
     }
