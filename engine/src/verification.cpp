@@ -136,7 +136,7 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
     // Tops too far apart to meet with the model on the floor: rejected without an ICP.
     Alignment alignment;
     const float top_difference = cluster.top - highest_z(source);
-    if (!(std::abs(top_difference) <= config.max_top_difference)) {
+    if (std::abs(top_difference) > config.max_top_difference) {
         alignment.floor_offset = top_difference;
         alignment.verdict = AlignmentVerdict::off_floor;
         return alignment;
