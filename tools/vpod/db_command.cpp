@@ -439,7 +439,7 @@ void add_db_command(CLI::App& app) {
                 "With --default: the paper's setting, its reference chair and table alone (data/reference)");
     b->add_option("--objects", build->objects,
                   "With --default: a folder of object specs (*.json, as vpod acquire --object reads) instead; "
-                  "repeated, the objects of every folder (e.g. --objects data/library --objects data/library-sizes)")
+                  "repeated, the objects of every folder (e.g. --objects data/library --objects data/library-variants)")
         ->excludes("--reference");
     b->add_option("--types", build->types, "With --default: only these objects, by spec name (e.g. office_chair,desk)")
         ->delimiter(',');
