@@ -79,6 +79,12 @@ TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
     line["clusters"][0]["share"] = 1.5;
     EXPECT_EQ(refusal(line), "/clusters/0/share: not in [0, 1]");
     line = good;
+    line["clusters"][0]["cluster"] = 1.5e91;  // as the results fuzzer found: a float read into a count
+    EXPECT_EQ(refusal(line), "/clusters/0/cluster: not a whole number in range");
+    line = good;
+    line["clusters"][0]["points"] = std::int64_t{-3};
+    EXPECT_EQ(refusal(line), "/clusters/0/points: not a whole number in range");
+    line = good;
     line["clusters"][0]["full"][1] = 7;
     EXPECT_EQ(refusal(line), "/clusters/0/full/1: wrong type (number)");
     line = good;

@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace vpod::cli {
 namespace {
@@ -35,6 +37,13 @@ struct Reader {
     }
     template <class T>
     T value(const json& v) const {
+        // nlohmann casts a float or an out-of-range integer to an integer type unchecked (UB).
+        if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+            if (v.is_number_unsigned() && std::in_range<T>(v.get<std::uint64_t>())) return static_cast<T>(v.get<std::uint64_t>());
+            if (v.is_number_integer() && !v.is_number_unsigned() && std::in_range<T>(v.get<std::int64_t>()))
+                return static_cast<T>(v.get<std::int64_t>());
+            if (v.is_number()) fail("not a whole number in range");
+        }
         try {
             return v.get<T>();
         } catch (const json::exception&) {
