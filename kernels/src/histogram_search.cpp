@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -24,13 +25,11 @@ constexpr std::size_t lane_count = 8;
 // Bins between two early-exit checks: rare enough that the check costs little next to the
 // divisions, frequent enough to skip most of a hopeless row.
 constexpr std::size_t bins_per_check = 64;
-// Database rows per parallel task: large, because each block finds its own k best and a block's
-// threshold only tightens once its list is full. The answer does not depend on it (every block
-// list is exact), but it is a constant all the same so that work is split the same way each time.
+// Database rows per parallel task. Each block keeps its own k best, and blocks share each query's
+// threshold as soon as one of them holds k rows, so later blocks skip most of theirs. The answer
+// does not depend on it (every block list is exact), but it is a constant all the same so that
+// work is split the same way each time.
 constexpr std::size_t rows_per_block = 2048;
-// Rows whose distance is computed first, those with the smallest bounds, so that the threshold is
-// tight from the start. Only when k is this small: a longer list rarely lets the bound skip rows.
-constexpr std::size_t max_seeds = 16;
 
 // GCC vector extensions hold the eight partial sums: one 8-float vector where AVX is on, two
 // 4-float SSE vectors otherwise, the same order either way. (Plain loops over a float[8] made GCC
@@ -222,64 +221,91 @@ struct Query {
     float bound_slack;
 };
 
+// The query's threshold that every block of it may tighten: the k-th smallest distance any block has
+// found so far (+inf until one holds k). Each block holds k distances no larger, so the query's k-th
+// best can only be smaller: a row whose bound exceeds it cannot be in the answer, whichever block
+// published it and whenever. Which rows get skipped depends on the threads' timing; the answer not.
+class SharedThreshold {
+public:
+    float load() const { return value_.load(std::memory_order_relaxed); }
+    void lower_to(float distance) {
+        float current = value_.load(std::memory_order_relaxed);
+        while (distance < current && !value_.compare_exchange_weak(current, distance, std::memory_order_relaxed)) {
+        }
+    }
+
+private:
+    std::atomic<float> value_{std::numeric_limits<float>::infinity()};
+};
+
 // Keeps the best `capacity` matches of rows [first, last) in best[0, count), sorted by
-// precedes(). Bounds first, then the distances of the rows with the smallest bounds (the seeds),
-// then every other row whose bound does not exclude it, in ascending order. A row is skipped only
-// when its distance would exceed the threshold, so the list is exactly that of a full scan.
+// precedes(). Bounds first, then the distances of the rows with the smallest bounds (the seeds:
+// their distances make the threshold tight from the start), then every other row whose bound does
+// not exclude it, in ascending order. A row is skipped only when its distance would exceed the
+// threshold (this block's k-th best, the query's shared one or max_distance), so the list holds
+// every row of the block that a full scan's answer holds. `shared`: null when capacity < k, as a
+// shorter list bounds nothing.
 std::size_t block_top_k(const HistogramMatrixView& database, const float* group_sums, const Query& query,
                         std::size_t first, std::size_t last, std::size_t capacity, float max_distance,
-                        Match* best) {
+                        SharedThreshold* shared, Match* best) {
     const std::size_t group_stride = histogram_group_stride(database.dimension);
+    const std::size_t row_count = last - first;
     std::array<float, rows_per_block> bounds;
-    std::size_t bounded = first;
-    for (; bounded + rows_at_once <= last; bounded += rows_at_once)
-        certified_lower_bounds<rows_at_once>(group_sums + bounded * group_stride, query.group_sums,
-                                             group_stride, query.bound_slack,
-                                             bounds.data() + (bounded - first));
-    for (; bounded < last; ++bounded)
-        certified_lower_bounds<1>(group_sums + bounded * group_stride, query.group_sums, group_stride,
-                                  query.bound_slack, bounds.data() + (bounded - first));
+    std::size_t bounded = 0;
+    for (; bounded + rows_at_once <= row_count; bounded += rows_at_once)
+        certified_lower_bounds<rows_at_once>(group_sums + (first + bounded) * group_stride, query.group_sums,
+                                             group_stride, query.bound_slack, bounds.data() + bounded);
+    for (; bounded < row_count; ++bounded)
+        certified_lower_bounds<1>(group_sums + (first + bounded) * group_stride, query.group_sums, group_stride,
+                                  query.bound_slack, bounds.data() + bounded);
 
-    // Seeds: the capacity smallest bounds, by insertion (NaN bounds never qualify).
-    std::array<Match, max_seeds> seeds;
+    // Seeds: the rows of the capacity smallest bounds, smallest first (NaN bounds never qualify),
+    // kept in a max-heap, so that most rows cost one comparison with its top.
+    std::array<std::uint16_t, rows_per_block> seeds;
     std::size_t seed_count = 0;
-    const std::size_t wanted_seeds = capacity <= max_seeds ? capacity : 0;
-    for (std::size_t row = first; row < last && wanted_seeds > 0; ++row) {
-        const Match candidate{static_cast<std::uint32_t>(row), bounds[row - first]};
-        if (seed_count == wanted_seeds && !(candidate.distance < seeds[seed_count - 1].distance))
+    const auto smaller_bound = [&](std::uint16_t a, std::uint16_t b) {
+        return bounds[a] < bounds[b] || (bounds[a] == bounds[b] && a < b);
+    };
+    const auto seeds_end = [&] { return seeds.begin() + static_cast<std::ptrdiff_t>(seed_count); };
+    for (std::size_t row = 0; row < row_count; ++row) {
+        const auto candidate = static_cast<std::uint16_t>(row);
+        if (std::isnan(bounds[row]) || (seed_count == capacity && !smaller_bound(candidate, seeds[0])))
             continue;
-        std::size_t slot = seed_count == wanted_seeds ? seed_count - 1 : seed_count++;
-        for (; slot > 0 && candidate.distance < seeds[slot - 1].distance; --slot)
-            seeds[slot] = seeds[slot - 1];
-        seeds[slot] = candidate;
+        if (seed_count == capacity) {
+            std::pop_heap(seeds.begin(), seeds_end(), smaller_bound);
+            --seed_count;
+        }
+        seeds[seed_count++] = candidate;
+        std::push_heap(seeds.begin(), seeds_end(), smaller_bound);
     }
+    std::sort_heap(seeds.begin(), seeds_end(), smaller_bound);
 
     std::size_t count = 0;
     const auto threshold = [&] {
-        return count == capacity ? std::min(best[count - 1].distance, max_distance) : max_distance;
+        const float limit = shared ? std::min(shared->load(), max_distance) : max_distance;
+        return count == capacity ? std::min(best[count - 1].distance, limit) : limit;
     };
-    for (std::size_t s = 0; s < seed_count; ++s) {
-        const std::size_t row = seeds[s].index;
+    const auto consider = [&](std::size_t row) {
         const float bound = threshold();
-        offer({seeds[s].index, bounded_distance(database.data + row * database.stride, query.bins,
-                                                database.dimension, bound)},
+        if (bounds[row] > bound)
+            return;
+        offer({static_cast<std::uint32_t>(first + row),
+               bounded_distance(database.data + (first + row) * database.stride, query.bins, database.dimension, bound)},
               bound, capacity, best, count);
-    }
-    std::sort(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(seed_count),
-              [](const Match& a, const Match& b) { return a.index < b.index; });
+        if (shared && count == capacity)
+            shared->lower_to(best[count - 1].distance);
+    };
+    for (std::size_t s = 0; s < seed_count; ++s)
+        consider(seeds[s]);
+    std::sort(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(seed_count));
 
     std::size_t next_seed = 0;
-    for (std::size_t row = first; row < last; ++row) {
-        if (next_seed < seed_count && seeds[next_seed].index == row) {
+    for (std::size_t row = 0; row < row_count; ++row) {
+        if (next_seed < seed_count && seeds[next_seed] == row) {
             ++next_seed;
             continue;
         }
-        const float bound = threshold();
-        if (bounds[row - first] > bound)
-            continue;
-        offer({static_cast<std::uint32_t>(row), bounded_distance(database.data + row * database.stride,
-                                                                 query.bins, database.dimension, bound)},
-              bound, capacity, best, count);
+        consider(row);
     }
     return count;
 }
@@ -334,6 +360,7 @@ std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std:
     const std::size_t capacity = std::min(k, rows_per_block);
     std::vector<Match> block_best(query_count * block_count * capacity);
     std::vector<std::size_t> block_found(query_count * block_count);
+    std::vector<SharedThreshold> thresholds(capacity == k ? query_count : 0);
 
     tbb::parallel_for(tbb::blocked_range2d<std::size_t>(0, query_count, 1, 0, block_count, 1),
                       [&](const tbb::blocked_range2d<std::size_t>& range) {
@@ -342,8 +369,9 @@ std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std:
                 const std::size_t slot = q * block_count + block;
                 const std::size_t first = block * rows_per_block;
                 const std::size_t last = std::min(database.rows, first + rows_per_block);
-                block_found[slot] = block_top_k(database, group_sums, queries[q], first, last, capacity,
-                                                max_distance, block_best.data() + slot * capacity);
+                block_found[slot] = block_top_k(database, group_sums, queries[q], first, last, capacity, max_distance,
+                                                thresholds.empty() ? nullptr : &thresholds[q],
+                                                block_best.data() + slot * capacity);
             }
         }
     }, tbb::simple_partitioner());

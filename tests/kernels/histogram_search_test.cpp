@@ -420,7 +420,9 @@ TEST(TopKBound, GroupSumsAreStoredBesideTheMatrix) {
 TEST(TopKBound, SkippingRowsNeverChangesVfhResults) {
     for (const std::size_t rows : {std::size_t{1}, std::size_t{6}, std::size_t{1300}, std::size_t{4500}}) {
         const VfhSearch search = vfh_search(rows, 30, static_cast<std::uint32_t>(rows));
-        for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{16}, std::size_t{40}})
+        // k above 16 seeds every block, and above the block size (2048) no block can bound the others.
+        for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{16}, std::size_t{40}, std::size_t{300},
+                                    std::size_t{2500}})
             expect_same_as_full_scan(search.database.view(), search.queries.view(), k);
         expect_same_as_full_scan(search.database.view(), search.queries.view(), 5, 60.0f);
         // The same rows through a view without the stored sums: the search computes them.
@@ -467,6 +469,37 @@ TEST(TopKBound, ExtremeMagnitudesAndCoarseBinsAreNotSkippedWrongly) {
         expect_same_as_full_scan(database.view(), queries.view(), 5);
         expect_same_as_full_scan(database.view(), queries.view(), 1);
     }
+}
+
+TEST(TopKBound, TiesAtTheKthDistanceAcrossBlocksComeOutByIndex) {
+    // Small integer counts in few bins: thousands of rows share each distance, so the threshold one
+    // block shares with the others often equals distances of rows elsewhere, earlier and later.
+    std::mt19937 generator(17);
+    std::uniform_int_distribution<int> count(0, 2);
+    HistogramMatrix database(12);
+    HistogramMatrix queries(12);
+    std::vector<float> histogram(12);
+    for (std::size_t r = 0; r < 7000; ++r) {
+        for (float& value : histogram)
+            value = static_cast<float>(count(generator));
+        (r < 6990 ? database : queries).append(histogram);
+    }
+    for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{40}, std::size_t{700}})
+        expect_same_as_full_scan(database.view(), queries.view(), k);
+}
+
+TEST(TopKBound, AListLongerThanABlockTakesRowsFartherThanAWholeBlock) {
+    // The first 2048 rows (one block) all lie nearer the query than any later row: a k of 2500
+    // needs 452 rows farther than every row of that block, which its full list must not exclude.
+    HistogramMatrix database(4);
+    for (std::size_t r = 0; r < 4500; ++r) {
+        const float offset = static_cast<float>(r) * (r < 2048 ? 1e-4f : 1e-2f);
+        database.append(std::vector<float>{1.0f + offset, 1.0f, 2.0f, 3.0f});
+    }
+    HistogramMatrix queries(4);
+    queries.append(std::vector<float>{1.0f, 1.0f, 2.0f, 3.0f});
+    expect_same_as_full_scan(database.view(), queries.view(), 2500);
+    EXPECT_EQ(top_k(database.view(), queries.row(0), 2500).back().index, 2499u);
 }
 
 TEST(TopKBound, UncheckedNegativeBinsAreNeverSkipped) {
