@@ -16,6 +16,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
 
 namespace vpod {
 namespace {
@@ -205,9 +206,23 @@ bool precedes(const Match& a, const Match& b) {
 }
 
 // Inserts a candidate into best[0, count) (sorted by precedes(), at most capacity long) unless it
-// is farther than threshold or does not precede the worst of a full list.
-inline void offer(Match candidate, float threshold, std::size_t capacity, Match* best, std::size_t& count) {
-    if (!(candidate.distance <= threshold) || (count == capacity && !precedes(candidate, best[count - 1])))
+// is farther than threshold or does not precede the worst of a full list. With labels (one per
+// database row), the list holds one row per label: a row of a label already listed replaces that
+// row when it precedes it, and is dropped otherwise.
+inline void offer(Match candidate, float threshold, std::size_t capacity, const std::uint32_t* labels, Match* best,
+                  std::size_t& count) {
+    if (!(candidate.distance <= threshold))
+        return;
+    if (labels != nullptr)
+        for (std::size_t i = 0; i < count; ++i)
+            if (labels[best[i].index] == labels[candidate.index]) {
+                if (!precedes(candidate, best[i]))
+                    return;
+                std::copy(best + i + 1, best + count, best + i);
+                --count;
+                break;
+            }
+    if (count == capacity && !precedes(candidate, best[count - 1]))
         return;
     std::size_t slot = count == capacity ? count - 1 : count++;
     for (; slot > 0 && precedes(candidate, best[slot - 1]); --slot)
@@ -244,10 +259,11 @@ private:
 // not exclude it, in ascending order. A row is skipped only when its distance would exceed the
 // threshold (this block's k-th best, the query's shared one or max_distance), so the list holds
 // every row of the block that a full scan's answer holds. `shared`: null when capacity < k, as a
-// shorter list bounds nothing.
+// shorter list bounds nothing. With `labels`, the block's k best labels, each by its nearest row
+// (offer); a full list still bounds the answer, as it names k labels at most that far.
 std::size_t block_top_k(const HistogramMatrixView& database, const float* group_sums, const Query& query,
                         std::size_t first, std::size_t last, std::size_t capacity, float max_distance,
-                        SharedThreshold* shared, Match* best) {
+                        const std::uint32_t* labels, SharedThreshold* shared, Match* best) {
     const std::size_t group_stride = histogram_group_stride(database.dimension);
     const std::size_t row_count = last - first;
     std::array<float, rows_per_block> bounds;
@@ -291,7 +307,7 @@ std::size_t block_top_k(const HistogramMatrixView& database, const float* group_
             return;
         offer({static_cast<std::uint32_t>(first + row),
                bounded_distance(database.data + (first + row) * database.stride, query.bins, database.dimension, bound)},
-              bound, capacity, best, count);
+              bound, capacity, labels, best, count);
         if (shared && count == capacity)
             shared->lower_to(best[count - 1].distance);
     };
@@ -320,10 +336,12 @@ void check_search_arguments(const HistogramMatrixView& database, std::size_t k, 
         throw std::invalid_argument("top_k_batch: max_distance must be >= 0 (inf for no limit)");
 }
 
-// query_at(q) gives the q-th query's bins (already checked, database.dimension of them).
+// query_at(q) gives the q-th query's bins (already checked, database.dimension of them); labels:
+// null, or one per database row (checked).
 template <class QueryAt>
 std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std::size_t query_count,
-                                       QueryAt query_at, std::size_t k, float max_distance) {
+                                       QueryAt query_at, std::size_t k, float max_distance,
+                                       const std::uint32_t* labels = nullptr) {
     std::vector<std::vector<Match>> results(query_count);
     if (database.rows == 0 || query_count == 0)
         return results;
@@ -370,7 +388,7 @@ std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std:
                 const std::size_t first = block * rows_per_block;
                 const std::size_t last = std::min(database.rows, first + rows_per_block);
                 block_found[slot] = block_top_k(database, group_sums, queries[q], first, last, capacity, max_distance,
-                                                thresholds.empty() ? nullptr : &thresholds[q],
+                                                labels, thresholds.empty() ? nullptr : &thresholds[q],
                                                 block_best.data() + slot * capacity);
             }
         }
@@ -386,6 +404,10 @@ std::vector<std::vector<Match>> search(const HistogramMatrixView& database, std:
         // (distance, index) is a total order here: NaN distances never got into a block list.
         if (block_count > 1)
             std::sort(merged.begin(), merged.end(), precedes);
+        if (labels != nullptr && block_count > 1) {
+            std::unordered_set<std::uint32_t> listed;
+            std::erase_if(merged, [&](const Match& match) { return !listed.insert(labels[match.index]).second; });
+        }
         if (merged.size() > k)
             merged.resize(k);
     }
@@ -458,8 +480,11 @@ std::vector<Match> top_k(const HistogramMatrixView& database, std::span<const fl
 
 std::vector<std::vector<Match>> top_k_batch(const HistogramMatrixView& database,
                                             const HistogramMatrixView& queries, std::size_t k,
-                                            float max_distance) {
+                                            float max_distance, std::span<const std::uint32_t> row_labels) {
     check_search_arguments(database, k, max_distance);
+    if (!row_labels.empty() && row_labels.size() != database.rows)
+        throw std::invalid_argument("top_k_batch: " + std::to_string(row_labels.size()) + " row labels for " +
+                                    std::to_string(database.rows) + " rows");
     check_histogram_layout(queries);
     if (queries.dimension != database.dimension)
         throw std::invalid_argument("top_k_batch: queries have " + std::to_string(queries.dimension) +
@@ -467,7 +492,7 @@ std::vector<std::vector<Match>> top_k_batch(const HistogramMatrixView& database,
     for (std::size_t q = 0; q < queries.rows; ++q)
         check_bins(queries.row(q), "top_k_batch: query", q);
     return search(database, queries.rows, [&](std::size_t q) { return queries.row(q).data(); }, k,
-                  max_distance);
+                  max_distance, row_labels.empty() ? nullptr : row_labels.data());
 }
 
 }  // namespace vpod

@@ -329,7 +329,7 @@ TEST(TopK, MatchesADoublePrecisionBruteForce) {
 // The search skips rows by a lower bound on the distance; these compare it with a scan that
 // computes every row's distance, which it must match bit for bit (index and float distance).
 std::vector<Match> full_scan(const HistogramMatrixView& database, std::span<const float> query, std::size_t k,
-                             float max_distance = inf) {
+                             float max_distance = inf, std::span<const std::uint32_t> labels = {}) {
     std::vector<Match> all;
     for (std::uint32_t r = 0; r < database.rows; ++r) {
         const float distance = chi_squared_distance(database.row(r), query);
@@ -339,6 +339,16 @@ std::vector<Match> full_scan(const HistogramMatrixView& database, std::span<cons
     std::sort(all.begin(), all.end(), [](const Match& a, const Match& b) {
         return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
     });
+    if (!labels.empty()) {
+        std::vector<Match> first_of_label;
+        std::vector<bool> seen(*std::max_element(labels.begin(), labels.end()) + 1);
+        for (const Match& match : all)
+            if (!seen[labels[match.index]]) {
+                seen[labels[match.index]] = true;
+                first_of_label.push_back(match);
+            }
+        all = std::move(first_of_label);
+    }
     if (all.size() > k)
         all.resize(k);
     return all;
@@ -379,20 +389,20 @@ VfhSearch vfh_search(std::size_t rows, std::size_t query_count, std::uint32_t se
 }
 
 void expect_same_as_full_scan(const HistogramMatrixView& database, const HistogramMatrixView& queries,
-                              std::size_t k, float max_distance = inf) {
+                              std::size_t k, float max_distance = inf, std::span<const std::uint32_t> labels = {}) {
     std::vector<std::vector<Match>> one_thread;
     std::vector<std::vector<Match>> two_threads;
     {
         tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
-        one_thread = top_k_batch(database, queries, k, max_distance);
+        one_thread = top_k_batch(database, queries, k, max_distance, labels);
     }
     {
         tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
-        two_threads = top_k_batch(database, queries, k, max_distance);
+        two_threads = top_k_batch(database, queries, k, max_distance, labels);
     }
     ASSERT_EQ(one_thread.size(), queries.rows);
     for (std::size_t q = 0; q < queries.rows; ++q) {
-        const auto expected = full_scan(database, queries.row(q), k, max_distance);
+        const auto expected = full_scan(database, queries.row(q), k, max_distance, labels);
         ASSERT_EQ(one_thread[q], expected) << "query " << q << ", k " << k << ", rows " << database.rows;
         ASSERT_EQ(two_threads[q], expected) << "query " << q << ", k " << k << ", rows " << database.rows;
     }
@@ -471,21 +481,31 @@ TEST(TopKBound, ExtremeMagnitudesAndCoarseBinsAreNotSkippedWrongly) {
     }
 }
 
-TEST(TopKBound, TiesAtTheKthDistanceAcrossBlocksComeOutByIndex) {
-    // Small integer counts in few bins: thousands of rows share each distance, so the threshold one
-    // block shares with the others often equals distances of rows elsewhere, earlier and later.
-    std::mt19937 generator(17);
+/// Rows and 10 queries of 12 bins, each bin a count 0-2: thousands of rows share each distance.
+struct CountSearch {
+    HistogramMatrix database{12};
+    HistogramMatrix queries{12};
+};
+
+CountSearch small_counts(std::size_t rows, std::uint32_t seed) {
+    CountSearch search;
+    std::mt19937 generator(seed);
     std::uniform_int_distribution<int> count(0, 2);
-    HistogramMatrix database(12);
-    HistogramMatrix queries(12);
     std::vector<float> histogram(12);
-    for (std::size_t r = 0; r < 7000; ++r) {
+    for (std::size_t r = 0; r < rows + 10; ++r) {
         for (float& value : histogram)
             value = static_cast<float>(count(generator));
-        (r < 6990 ? database : queries).append(histogram);
+        (r < rows ? search.database : search.queries).append(histogram);
     }
+    return search;
+}
+
+TEST(TopKBound, TiesAtTheKthDistanceAcrossBlocksComeOutByIndex) {
+    // The threshold one block shares with the others often equals distances of rows elsewhere,
+    // earlier and later.
+    const CountSearch search = small_counts(6990, 17);
     for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{40}, std::size_t{700}})
-        expect_same_as_full_scan(database.view(), queries.view(), k);
+        expect_same_as_full_scan(search.database.view(), search.queries.view(), k);
 }
 
 TEST(TopKBound, AListLongerThanABlockTakesRowsFartherThanAWholeBlock) {
@@ -500,6 +520,44 @@ TEST(TopKBound, AListLongerThanABlockTakesRowsFartherThanAWholeBlock) {
     queries.append(std::vector<float>{1.0f, 1.0f, 2.0f, 3.0f});
     expect_same_as_full_scan(database.view(), queries.view(), 2500);
     EXPECT_EQ(top_k(database.view(), queries.row(0), 2500).back().index, 2499u);
+}
+
+// Labels as a model database has them: runs of rows (a view and its cuts) share one, and some
+// labels recur far apart; few labels, so most rows lose to a nearer row of their own label.
+std::vector<std::uint32_t> runs_of_labels(std::size_t rows, std::uint32_t label_count, std::uint32_t seed) {
+    std::mt19937 generator(seed);
+    std::uniform_int_distribution<std::uint32_t> pick(0, label_count - 1);
+    std::uniform_int_distribution<std::size_t> run_length(1, 30);
+    std::vector<std::uint32_t> labels;
+    while (labels.size() < rows) labels.resize(std::min(rows, labels.size() + run_length(generator)), pick(generator));
+    return labels;
+}
+
+TEST(TopKLabels, OneRowPerLabelAsAFullScanKeepsTheFirstOfEach) {
+    for (const std::size_t rows : {std::size_t{6}, std::size_t{1300}, std::size_t{4500}}) {
+        const VfhSearch search = vfh_search(rows, 20, static_cast<std::uint32_t>(rows) + 7);
+        for (const std::uint32_t label_count : {1u, 40u, 400u}) {
+            const std::vector<std::uint32_t> labels = runs_of_labels(rows, label_count, label_count);
+            for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{40}, std::size_t{300}})
+                expect_same_as_full_scan(search.database.view(), search.queries.view(), k, inf, labels);
+            expect_same_as_full_scan(search.database.view(), search.queries.view(), 5, 60.0f, labels);
+        }
+    }
+}
+
+TEST(TopKLabels, TiesBetweenRowsOfOneLabelKeepTheLowerIndex) {
+    // Many rows at each distance, within a label and across the blocks' seam.
+    const CountSearch search = small_counts(5990, 23);
+    const HistogramMatrix& database = search.database;
+    const HistogramMatrix& queries = search.queries;
+    const std::vector<std::uint32_t> labels = runs_of_labels(database.rows(), 300, 5);
+    for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{40}})
+        expect_same_as_full_scan(database.view(), queries.view(), k, inf, labels);
+    // Every row its own label is the plain search.
+    std::vector<std::uint32_t> own(database.rows());
+    std::iota(own.begin(), own.end(), 0u);
+    EXPECT_EQ(top_k_batch(database.view(), queries.view(), 40, inf, own), top_k_batch(database.view(), queries.view(), 40));
+    EXPECT_THROW(top_k_batch(database.view(), queries.view(), 5, inf, std::span(own).first(10)), std::invalid_argument);
 }
 
 TEST(TopKBound, UncheckedNegativeBinsAreNeverSkipped) {

@@ -129,9 +129,14 @@ std::vector<Match> top_k(const HistogramMatrixView& database, std::span<const fl
 
 /// top_k for every row of `queries` (same dimension as the database), keeping only matches with
 /// distance <= max_distance. Parallel over queries and over fixed blocks of database rows.
-/// Throws as top_k, and when max_distance is NaN or negative.
+/// With `row_labels` (one per database row), rows of one label count once: the answer is the k
+/// labels whose nearest row is nearest, each by that row (equal distances: the lower index), in
+/// the order above; a model's views and their cuts, say, so that k candidates are k models.
+/// Throws as top_k, when max_distance is NaN or negative, and when row_labels is neither empty
+/// nor one per row.
 std::vector<std::vector<Match>> top_k_batch(const HistogramMatrixView& database,
                                             const HistogramMatrixView& queries, std::size_t k,
-                                            float max_distance = std::numeric_limits<float>::infinity());
+                                            float max_distance = std::numeric_limits<float>::infinity(),
+                                            std::span<const std::uint32_t> row_labels = {});
 
 }  // namespace vpod
