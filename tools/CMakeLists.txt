@@ -16,10 +16,11 @@ add_executable(vpod
 )
 vpod_target_defaults(vpod)
 target_link_libraries(vpod PRIVATE vpod::engine vpod::scanner CLI11::CLI11 nlohmann_json::nlohmann_json)
-# `vpod db build --default` reads the furniture library (or, with --reference, the paper's two
-# reference objects) from the source tree unless --objects names another folder.
+# `vpod db build --default` reads the furniture library and its variants (or, with --reference,
+# the paper's two reference objects) from the source tree unless --objects names other folders.
 target_compile_definitions(vpod PRIVATE VPOD_REFERENCE_DIR="${VPOD_DATA_DIR}/reference"
-                                         VPOD_LIBRARY_DIR="${VPOD_DATA_DIR}/library")
+                                         VPOD_LIBRARY_DIR="${VPOD_DATA_DIR}/library"
+                                         VPOD_LIBRARY_VARIANTS_DIR="${VPOD_DATA_DIR}/library-variants")
 # CLI11 and nlohmann/json are header-only and every command includes them: parsing them once per
 # target instead of once per file takes minutes off a clean build (CI builds twice).
 target_precompile_headers(vpod PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Core>)

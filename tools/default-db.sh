@@ -3,7 +3,7 @@
 # by the same program from the same objects with the same options is there (the library takes
 # 1008 scans to acquire; a stale database would still load, and mislead). Progress goes to stderr.
 # Usage: tools/default-db.sh VPOD OUT_DIR [db build options, e.g. --reference or --types a,b]
-#   no options: the furniture library (data/library), the shipped default
+#   no options: the furniture library and its variants (data/library, data/library-variants), the shipped default
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 vpod=$1
@@ -12,7 +12,8 @@ shift 2
 mkdir -p "$out"
 # Every input of the object set: the specs, the meshes they read, the program and the options; with
 # --objects DIR also every file in DIR (a spec there may read a mesh elsewhere: keep such meshes in DIR).
-inputs=("$vpod" "$root"/data/library/*.json "$root"/data/reference/*.json "$root"/data/meshes/*)
+inputs=("$vpod" "$root"/data/library/*.json "$root"/data/library-variants/*.json "$root"/data/reference/*.json
+  "$root"/data/meshes/*)
 args=("$@")
 for ((i = 0; i < ${#args[@]}; ++i)); do
   case ${args[i]} in

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on built-in defaults: installs what vpod needs, builds it, builds the default model
-# database (the furniture library: every builtin chair and table type and the shipped meshes;
+# database (the furniture library: every builtin chair and table type, a smaller and a larger
+# instance of each, and the shipped meshes;
 # cached in build/demo), scans an office scene of data/office30 with the synthetic laser, detects
 # the furniture in it, and prints the detections against the scene's ground truth. Writes build/demo/detections.json and the coloured cloud
 # build/demo/detections.ply (scan grey, clusters pastel, verified chairs orange, tables blue).

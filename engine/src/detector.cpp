@@ -117,6 +117,9 @@ void Detector::start() {
                                     " (start from detector_defaults(database))");
     retrieval_.emplace(database_, config_.retrieval);
     if (config_.threads > 0) arena_ = std::make_unique<Arena>(config_.threads);
+    const auto prepare = [&] { verification_models_ = verification_models(database_, config_.verification); };
+    if (arena_) arena_->arena.execute(prepare);
+    else prepare();
 }
 
 Detector::~Detector() = default;
@@ -217,7 +220,8 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     // Occlude and score every aligned candidate in parallel, each in its own slot.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t w = r.begin(); w != r.end(); ++w)
-            gather_evidence(work[w].candidate, database_, *world, *scan_clusters, work[w].detection, &work[w].times);
+            gather_evidence(work[w].candidate, verification_models_, *world, *scan_clusters, work[w].detection,
+                            &work[w].times);
     });
     result.timing.verification_ms = ms_since(verification_start);
 

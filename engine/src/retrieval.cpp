@@ -51,6 +51,9 @@ RetrievalIndex::RetrievalIndex(const ModelDatabase& database, const RetrievalCon
     const bool all = config.pool == CandidatePool::all_entries;
     const std::size_t pool_rows = all ? entries : entry_of_row_.size();
     const auto entry = [&](std::size_t row) { return all ? row : entry_of_row_[row]; };
+    // The full-model pool holds one entry per model already.
+    if (config.one_per_model && all)
+        for (const ModelEntry& e : database.entries) model_of_row_.push_back(e.full_model);
     const auto copy_of = [&](const HistogramMatrix& source) {
         HistogramMatrix copy(source.dimension());
         copy.reserve(pool_rows);
@@ -121,7 +124,7 @@ std::vector<std::vector<Match>> RetrievalIndex::search(std::span<const ClusterDe
     }
     const auto run = [&](const HistogramMatrixView& rows, const HistogramMatrix& batch, const std::vector<std::size_t>& of) {
         if (batch.rows() == 0 || rows.rows == 0) return;
-        std::vector<std::vector<Match>> matches = top_k_batch(rows, batch.view(), depth, config_.max_distance);
+        std::vector<std::vector<Match>> matches = top_k_batch(rows, batch.view(), depth, config_.max_distance, model_of_row_);
         for (std::size_t b = 0; b < matches.size(); ++b) {
             if (!entry_of_row_.empty())
                 for (Match& match : matches[b]) match.index = entry_of_row_[match.index];

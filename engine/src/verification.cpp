@@ -1,5 +1,7 @@
 #include "vpod/engine/verification.hpp"
 
+#include "vpod/kernels/voxel_grid.hpp"
+
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Geometry>
@@ -83,6 +85,7 @@ void validate_verification_config(const VerificationConfig& c) {
     if (c.alignment.turn_starts < 1 || c.alignment.turn_starts > kMaxTurnStarts)
         fail("turn_starts must be in [1, " + std::to_string(kMaxTurnStarts) + "]");
     if (!(c.score_radius > 0) || !std::isfinite(c.score_radius)) fail("score_radius must be finite and > 0");
+    if (!(c.model_leaf >= 0) || !std::isfinite(c.model_leaf)) fail("model_leaf must be finite and >= 0");
     if (!(c.occlusion.cone_half_angle_deg > 0 && c.occlusion.cone_half_angle_deg <= 10))
         fail("the occlusion cone half-angle must be in (0, 10] degrees");
     if (!(c.occlusion.min_gap >= 0) || !std::isfinite(c.occlusion.min_gap)) fail("the occlusion gap must be finite and >= 0");
@@ -221,12 +224,23 @@ Candidate align_match(const ModelDatabase& database, const Match& match, const S
     return candidate;
 }
 
-void gather_evidence(Candidate& candidate, const ModelDatabase& database, const VerificationWorld& world,
+std::vector<Points> verification_models(const ModelDatabase& database, const VerificationConfig& config) {
+    validate_verification_config(config);
+    std::vector<Points> models(database.full_models.size());
+    tbb::parallel_for(std::size_t{0}, models.size(), [&](std::size_t m) {
+        const Points& stored = database.full_models[m].points;
+        models[m] = config.model_leaf > 0 ? voxel_grid(stored, VoxelGridParams{config.model_leaf, 1}) : stored;
+    });
+    return models;
+}
+
+void gather_evidence(Candidate& candidate, std::span<const Points> models, const VerificationWorld& world,
                      const ScanClusters& clusters, std::size_t c, VerificationTimes* times) {
     if (candidate.alignment != AlignmentVerdict::aligned) return;
+    if (candidate.full_model >= models.size())
+        throw std::out_of_range("gather_evidence: no verification model " + std::to_string(candidate.full_model));
     Clock::time_point t = Clock::now();
-    const VisibleModel model =
-        occlude_model(database.full_models.at(candidate.full_model).points, candidate.pose, world, c);
+    const VisibleModel model = occlude_model(models[candidate.full_model], candidate.pose, world, c);
     if (times) times->occlusion_ms = ms_since(t);
 
     t = Clock::now();

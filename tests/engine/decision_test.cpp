@@ -27,8 +27,8 @@ TEST(Judge, TestsRunInTheirOrder) {
     // Each test only once the ones before it pass.
     EXPECT_EQ(judge(aligned(1, 0.1, 0.1, 99), rule), CandidateVerdict::little_evidence);
     EXPECT_EQ(judge(aligned(1, 0.59, 0.1), rule), CandidateVerdict::low_score);
-    EXPECT_EQ(judge(aligned(1, 0.6, 0.69), rule), CandidateVerdict::low_two_way_score);
-    EXPECT_EQ(judge(aligned(1, 0.6, 0.7, 100), rule), CandidateVerdict::verified);  // bounds included
+    EXPECT_EQ(judge(aligned(1, 0.6, 0.74), rule), CandidateVerdict::low_two_way_score);
+    EXPECT_EQ(judge(aligned(1, 0.6, 0.75, 100), rule), CandidateVerdict::verified);  // bounds included
 
     DecisionRule one_way = rule;
     one_way.use_two_way_score = false;

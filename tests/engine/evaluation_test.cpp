@@ -136,7 +136,7 @@ TEST(RocAccumulator, VpodFollowsTheChosenCandidateAsTheThresholdGrows) {
     // Right at 10, then a better-ranked candidate of the wrong class takes over at 20.
     ScanRecord scan;
     scan.clusters = {make_cluster("chair", true, NearestModel{10, "chair"}, NearestModel{10, "chair"},
-                                  {candidate(10, "chair", true, true, 0.7, 0.7), candidate(20, "table", true, true, 0.9, 0.9)}),
+                                  {candidate(10, "chair", true, true, 0.7, 0.75), candidate(20, "table", true, true, 0.9, 0.9)}),
                      make_cluster(std::nullopt, true, NearestModel{15, "chair"}, NearestModel{15, "chair"},
                                   {candidate(15, "chair", false, false, 0.2, 0.1), candidate(25, "chair", true, false, 0.8, 0.1)})};
     RocAccumulator accumulator;
@@ -195,7 +195,7 @@ TEST(RocAccumulator, EveryVertexCountsWhatClassifyGivesAtItsThreshold) {
         std::vector<CandidateRecord> candidates;
         for (int k = 0; k < 60; ++k) {
             const bool one_way = coin(random) == 1;
-            const double two_way_score = 0.3 + 0.1 * rank(random);
+            const double two_way_score = 0.4 + 0.1 * rank(random);
             candidates.push_back(candidate(static_cast<float>(distance(random)), classes[k % 3], one_way,
                                            one_way && two_way_score >= DecisionRule{}.min_two_way_score,
                                            0.6 + 0.1 * rank(random), two_way_score));

@@ -5,12 +5,14 @@
 #include "vpod/engine/features.hpp"
 #include "vpod/engine/retrieval.hpp"
 #include "vpod/engine/verification.hpp"
+#include "vpod/kernels/voxel_grid.hpp"
 
 #include "../support/box_surface.hpp"
 #include "../support/chair_scenes.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -117,6 +119,7 @@ TEST(RetrieveStage, FusedDistanceIsTheEsfPlusTheWeightedVfh) {
     const std::vector<ClusterDescriptors> query{descriptors_of(db, 1)};
     RetrievalConfig config;
     config.top_k = 20;
+    config.one_per_model = false;
     const RetrievalIndex index(db, config);
     const std::vector<Match> found = index.search(query)[0];
     ASSERT_EQ(found.size(), 20u);
@@ -135,6 +138,25 @@ TEST(RetrieveStage, FusedDistanceIsTheEsfPlusTheWeightedVfh) {
     std::size_t same = 0;
     for (std::size_t i = 0; i < found.size(); ++i) same += found[i].index == every[i].index;
     EXPECT_GE(same, 18u) << "the fused search and the brute-force ranking differ beyond rounding ties";
+
+    // One entry per model: the first of each full model in that ranking.
+    config.one_per_model = true;
+    const std::vector<Match> per_model = RetrievalIndex(db, config).search(query)[0];
+    std::vector<std::uint32_t> first_of_model;
+    for (const Match& match : every) {
+        const std::uint32_t model = db.entries[match.index].full_model;
+        if (std::none_of(first_of_model.begin(), first_of_model.end(),
+                         [&](std::uint32_t e) { return db.entries[e].full_model == model; }))
+            first_of_model.push_back(match.index);
+    }
+    ASSERT_EQ(per_model.size(), 20u);
+    same = 0;
+    for (std::size_t i = 0; i < per_model.size(); ++i) {
+        same += per_model[i].index == first_of_model[i];
+        for (std::size_t j = 0; j < i; ++j)
+            EXPECT_NE(db.entries[per_model[i].index].full_model, db.entries[per_model[j].index].full_model) << i << ", " << j;
+    }
+    EXPECT_GE(same, 18u) << "one entry per model is not the first of each model in the brute-force ranking";
 }
 
 TEST(RetrieveStage, AClusterWithoutAVfhIsRankedByItsEsf) {
@@ -171,7 +193,7 @@ struct OwnModelWorld {
 
     Candidate verified(const ModelDatabase& db) const {
         Candidate candidate = align_match(db, {0, 0.0f}, scan, 0, AlignmentConfig{});
-        gather_evidence(candidate, db, world, scan, 0);
+        gather_evidence(candidate, verification_models(db, VerificationConfig{}), world, scan, 0);
         return candidate;
     }
 };
@@ -195,6 +217,40 @@ TEST(VerifyStages, AModelVerifiesOnItsOwnPoints) {
 
     // Another cluster index is refused: this scan verifies only cluster 0.
     EXPECT_THROW(align_candidate(db, 0, own.scan, 1, AlignmentConfig{}), std::invalid_argument);
+}
+
+TEST(VerifyStages, ModelsAreVerifiedOnTheirVoxelGridOrAsStored) {
+    const ModelDatabase& db = chair_database();
+    VerificationConfig config;
+    const std::vector<Points> gridded = verification_models(db, config);
+    ASSERT_EQ(gridded.size(), db.full_models.size());
+    for (std::size_t m = 0; m < gridded.size(); ++m) {
+        const Points expected = voxel_grid(db.full_models[m].points, VoxelGridParams{config.model_leaf, 1});
+        ASSERT_EQ(gridded[m].cols(), expected.cols());
+        EXPECT_TRUE(gridded[m] == expected) << "model " << m;
+        EXPECT_LT(gridded[m].cols(), db.full_models[m].points.cols()) << "model " << m;
+    }
+    config.model_leaf = 0;
+    const std::vector<Points> stored = verification_models(db, config);
+    for (std::size_t m = 0; m < stored.size(); ++m) EXPECT_TRUE(stored[m] == db.full_models[m].points) << "model " << m;
+
+    // Its evidence comes from the model it is given: an aligned candidate of a model it lacks is refused.
+    const FullModel& full = db.full_models[0];
+    const OwnModelWorld own(full, full.points, all_columns(full.points));
+    Candidate candidate = align_match(db, {0, 0.0f}, own.scan, 0, AlignmentConfig{});
+    ASSERT_EQ(candidate.alignment, AlignmentVerdict::aligned);
+    const Candidate on_grid = own.verified(db);
+    gather_evidence(candidate, stored, own.world, own.scan, 0);
+    EXPECT_GT(candidate.unoccluded_points, on_grid.unoccluded_points);
+    EXPECT_GT(on_grid.score, 0.95);
+    EXPECT_GT(on_grid.two_way_score, 0.95);
+    EXPECT_THROW(gather_evidence(candidate, std::span<const Points>(stored.data(), 0), own.world, own.scan, 0),
+                 std::out_of_range);
+
+    config.model_leaf = -0.01f;
+    EXPECT_THROW(verification_models(db, config), std::invalid_argument);
+    config.model_leaf = std::numeric_limits<float>::infinity();
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
 }
 
 TEST(VerifyStages, AModelSeenFromItsOtherSideIsTurnedRoundByASecondStart) {

@@ -1,8 +1,9 @@
 // vpod db build / vpod db info: the model database of full and partial models (paper IV-A).
 // `build --models DIR` reads what `vpod acquire` writes (PCDs listed in manifest.json, in DIR
 // or in each of its subfolders); `build --default` acquires the furniture library (one object
-// spec per chair or table type, data/library/*.json; with --reference the paper's chair and
-// table, data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
+// spec per chair or table type, data/library/*.json, and a smaller and a larger instance of each
+// type, data/library-variants/*.json; with --reference the paper's chair and table,
+// data/reference/*.json) at the paper's 7 distances x 16 rotations and builds in one step.
 
 #include "commands.hpp"
 #include "detector_options.hpp"
@@ -321,7 +322,8 @@ void run_build(DbBuildOptions options) {
                                                    : std::nullopt;
     const std::filesystem::path models = options.models;
     std::vector<std::filesystem::path> objects(options.objects.begin(), options.objects.end());
-    if (objects.empty()) objects.push_back(options.reference ? VPOD_REFERENCE_DIR : VPOD_LIBRARY_DIR);
+    if (objects.empty() && options.reference) objects = {VPOD_REFERENCE_DIR};
+    if (objects.empty()) objects = {VPOD_LIBRARY_DIR, VPOD_LIBRARY_VARIANTS_DIR};
     const auto start = std::chrono::steady_clock::now();
     std::vector<NamedPath> inputs{{"--models", models / "manifest.json"}};
     std::vector<ObjectSpec> specs;
@@ -434,12 +436,13 @@ void add_db_command(CLI::App& app) {
     b->add_option("--models", build->models, "Folder of `vpod acquire` output (manifest.json here or in subfolders)");
     b->add_flag("--default", build->use_default,
                 "Acquire every object of the furniture library (data/library: each builtin chair and table type and "
-                "the shipped meshes; 7 x 16 views each) and build");
+                "the shipped meshes; data/library-variants: a smaller and a larger instance of each type; 7 x 16 "
+                "views each) and build");
     b->add_flag("--reference", build->reference,
                 "With --default: the paper's setting, its reference chair and table alone (data/reference)");
     b->add_option("--objects", build->objects,
                   "With --default: a folder of object specs (*.json, as vpod acquire --object reads) instead; "
-                  "repeated, the objects of every folder (e.g. --objects data/library --objects data/library-variants)")
+                  "repeated, the objects of every folder (e.g. --objects data/library: the library without its variants)")
         ->excludes("--reference");
     b->add_option("--types", build->types, "With --default: only these objects, by spec name (e.g. office_chair,desk)")
         ->delimiter(',');

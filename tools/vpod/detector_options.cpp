@@ -66,6 +66,10 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
     number("--max-distance", c.retrieval.max_distance,
            "Candidates farther (the ranking's chi-squared) are dropped (inf: none)", retrieve)
         ->check(kLimit);
+    command.add_flag("!--repeat-models", c.retrieval.one_per_model,
+                     "Several entries of one full model (a view and its cuts) may be candidates; without it, the "
+                     "nearest of each")
+        ->group(retrieve);
 
     const char* align = "Detector: alignment";
     IcpParams& icp = c.verification.alignment.icp;
@@ -110,6 +114,9 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(kFinite & CLI::NonNegativeNumber);
     number("--score-radius", c.verification.score_radius, "A model point matches a scan point this near (m)", verify)
         ->check(kFinite & CLI::PositiveNumber);
+    number("--model-leaf", c.verification.model_leaf,
+           "Occlusion and scoring see each full model on a voxel grid of this edge (m; 0: as stored)", verify)
+        ->check(kFinite & CLI::NonNegativeNumber);
 
     const char* decide = "Detector: decision";
     number("--min-score", c.decision.min_score, "One-way score to verify", decide)->check(kFinite & CLI::Range(0.0, 1.0));
@@ -177,7 +184,8 @@ json detector_config_json(const DetectorConfig& c) {
               {"ranking", ranking_name(c.retrieval.ranking)},
               {"vfh_weight", c.retrieval.vfh_weight},
               {"max_distance", std::isfinite(c.retrieval.max_distance) ? json(c.retrieval.max_distance) : json(nullptr)},
-              {"pool", c.retrieval.pool == CandidatePool::all_entries ? "all_entries" : "full_models"}}},
+              {"pool", c.retrieval.pool == CandidatePool::all_entries ? "all_entries" : "full_models"},
+              {"one_per_model", c.retrieval.one_per_model}}},
             {"alignment",
              {{"icp_max_distance_m", icp.max_correspondence_distance},
               {"icp_iterations", icp.max_iterations},
@@ -195,6 +203,7 @@ json detector_config_json(const DetectorConfig& c) {
              {{"cone_half_angle_deg", c.verification.occlusion.cone_half_angle_deg},
               {"min_gap_m", c.verification.occlusion.min_gap}}},
             {"score_radius_m", c.verification.score_radius},
+            {"model_leaf_m", c.verification.model_leaf},
             {"decision",
              {{"min_evidence", c.decision.min_evidence},
               {"min_score", c.decision.min_score},

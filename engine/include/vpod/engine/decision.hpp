@@ -61,7 +61,7 @@ struct DecisionRule {
     std::uint32_t min_evidence = 100;
     double min_score = 0.6;
     bool use_two_way_score = true;
-    double min_two_way_score = 0.7;
+    double min_two_way_score = 0.75;
 };
 
 /// Throws std::invalid_argument for a threshold outside [0, 1] (or NaN).

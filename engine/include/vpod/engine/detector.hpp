@@ -52,13 +52,13 @@ struct DetectorConfig {
     }();
     RetrievalConfig retrieval;
     VerificationConfig verification;
-    /// Tuned on data/office30-tune (library database, fused retrieval, upright ICP from two turns
-    /// and floor starts, 4 cm score radius), objects found / false furniture over its 30 scans,
-    /// one-way / two-way thresholds: 0.7 / 0.75 43 / 5, 0.7 / 0.7 45 / 6, 0.6 / 0.7 47 / 8 (the
-    /// default), 0.5 / 0.7 48 / 9, 0.4 / 0.6 48 / 17; a plateau, 0.55-0.65 / 0.7 give 46-47 / 8-9
-    /// (with ICP from one start, 0.6 / 0.7 gave 44 / 10).
-    /// Most false furniture there is real furniture of the right class placed more than 15 cm
-    /// or 20 deg off.
+    /// Tuned on data/office30-tune (library database with its variants, fused retrieval of 12
+    /// models, upright ICP from one turn and floor starts, 4 cm score radius, models on a 3 cm
+    /// grid), objects found / false furniture over its 30 scans, one-way / two-way thresholds:
+    /// 0.6 / 0.75 51 / 9 (the default), 0.5-0.6 / 0.75 the same, 0.6 / 0.7 52 / 10, 0.7 / 0.75
+    /// 48 / 8, 0.6 / 0.8 42 / 10, 0.4 / 0.5 58 / 24. (The library without variants, top 8: 0.6 /
+    /// 0.7 47 / 8.) Most false furniture there is real furniture of the right class placed more
+    /// than 15 cm or 20 deg off.
     DecisionRule decision;
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.
@@ -172,6 +172,7 @@ private:
     ModelDatabase database_;
     DetectorConfig config_;
     std::optional<RetrievalIndex> retrieval_;  ///< built once the config has been checked
+    std::vector<Points> verification_models_;  ///< verification_models(database_, config_.verification)
     struct Arena;
     std::unique_ptr<Arena> arena_;  ///< a oneTBB arena of config_.threads, when that is > 0
 };

@@ -41,14 +41,25 @@ enum class Ranking { fused, vfh, esf };
 const char* ranking_name(Ranking ranking);
 
 struct RetrievalConfig {
-    /// The k nearest entries per cluster, those farther than max_distance dropped.
-    std::size_t top_k = 8;
+    /// The k nearest entries per cluster, those farther than max_distance dropped. 12: what fits
+    /// the detector's budget (150 ms per office scan on 2 threads) with the library database;
+    /// every candidate is aligned, and the right view is often past the 8th. On office30-tune
+    /// (thresholds 0.6 / 0.75, one entry per model), objects found / false furniture: 12
+    /// candidates 51 / 9, 16 55 / 7, 20 58 / 7; top 8 of the library without its variants (the
+    /// previous default, 0.6 / 0.7) 47 / 8.
+    std::size_t top_k = 12;
     /// In the ranking's distance.
     float max_distance = std::numeric_limits<float>::infinity();
     CandidatePool pool = CandidatePool::all_entries;
     Ranking ranking = Ranking::fused;
     /// The VFH distance's weight in the fused ranking; finite, > 0.
     float vfh_weight = 0.0025f;
+    /// At most one entry per full model, its nearest (of the view and its cuts): k candidates are
+    /// then k views, where several cuts of one view would otherwise take a third of them (office_05,
+    /// top 32: 56 of 173 aligned candidates repeated a view). On office30-tune 16 such candidates
+    /// find 55 objects with 7 false furniture, 20 find 58 / 7, against 50 / 11 and 54 / 8 with
+    /// repeats; at 32 repeats catch up (61 / 6), at twice the verification time.
+    bool one_per_model = true;
 };
 
 /// Retrieval never proposes more than this many candidates per cluster: each is aligned by ICP.
@@ -76,7 +87,8 @@ public:
     RetrievalIndex(const ModelDatabase& database, const RetrievalConfig& config);
 
     /// For each query, its candidates as indices into database.entries with their distances,
-    /// nearest first (equal distances by ascending entry), at most `depth` (default top_k).
+    /// nearest first (equal distances by ascending entry), at most `depth` (default top_k), and
+    /// with one_per_model at most one per full model.
     /// Deterministic for any thread count. Throws std::invalid_argument for a depth outside
     /// [1, kMaxTopK] or a descriptor with a negative, NaN or infinite bin.
     std::vector<std::vector<Match>> search(std::span<const ClusterDescriptors> queries) const;
@@ -88,6 +100,7 @@ private:
     HistogramMatrixView database_vfh_, database_esf_;
     RetrievalConfig config_;
     std::vector<std::uint32_t> entry_of_row_;  ///< the pool's entries (all: empty)
+    std::vector<std::uint32_t> model_of_row_;  ///< each pool row's full model, when one_per_model
     /// The pool's rows when they are not the database's own: the fused rows, or the full models'.
     std::optional<HistogramMatrix> rows_;
     /// The fused ranking's rows for queries without a VFH: the pool's ESF (all entries: empty).

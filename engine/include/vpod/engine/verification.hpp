@@ -51,13 +51,16 @@ struct AlignmentConfig {
     /// starts). A chair seen from the front and one seen from behind give like descriptors, and
     /// so do a desk's two long sides: the retrieved view may be the far side's, which the bearing
     /// turns the wrong way round.
-    std::uint32_t turn_starts = 2;
+    std::uint32_t turn_starts = 1;
     /// Each turn also starts from the model's own height (its floor on the scan's) when the
     /// centroids' heights differ by more than max_floor_offset, which the floor test would reject:
     /// a view of a whole chair matched to a cluster whose lower part is hidden, or the reverse.
     ///
-    /// Tuned on office30-tune, objects found / false furniture (library database): 1 start
-    /// 44 / 10; 2 turns 46 / 8; 2 turns with floor starts 47 / 8 (the default); 4 turns 48 / 10
+    /// One turn (the default) since the library holds each type's variants and twelve views are
+    /// proposed: on office30-tune 2 turns find 53 objects with 7 false furniture against 51 / 9,
+    /// but detect takes 1.1 x as long (office_05, 2 threads), past its budget. Before that
+    /// (library without variants, top 8), objects found / false furniture: 1 start
+    /// 44 / 10; 2 turns 46 / 8; 2 turns with floor starts 47 / 8; 4 turns 48 / 10
     /// at 4 x ICP's time; 8 turns 47 / 11. Floor starts at every height instead of only past the
     /// floor test: the same 47 / 8 at 1.2 x the time. A race cut to 1-3 coarse updates per
     /// start before the best goes on: 46-47 / 5-8 on the tuning set, 7-14 objects fewer held out.
@@ -91,6 +94,16 @@ struct VerificationConfig {
     /// raised to match (decision.hpp) office30-tune finds 44 objects with 10 false furniture
     /// instead of 41 and 10, and the held-out office30 35 with 6 instead of 30 with 10.
     float score_radius = 0.04f;
+    /// Occlusion and scoring see each full model on a voxel grid of this edge (metres, >= 0; 0:
+    /// the points as stored), built once per detector (verification_models). Their cost follows
+    /// the model's points, and a grid finer than score_radius leaves every surface point of the
+    /// model within reach of one kept. On office30-tune, objects found / false furniture at 3 cm
+    /// against the stored 1 cm: 51 / 9 against 53 / 8 (the defaults), 61 / 6 against 61 / 8 (top
+    /// 32, repeated models), 44 / 8 against 47 / 8 (library without variants, top 8); at top 32
+    /// occlusion and scoring take 54 ms instead of 99 (summed, office_05, 2 threads). 2 cm:
+    /// 60 / 8 there, 4 cm 53 / 8.
+    /// The evidence count (DecisionRule::min_evidence) counts these points.
+    float model_leaf = 0.03f;
 };
 
 /// Throws std::invalid_argument naming the bad value.
@@ -206,9 +219,15 @@ struct Candidate : CandidateEvidence {
 Candidate align_match(const ModelDatabase& database, const Match& match, const ScanClusters& clusters, std::size_t c,
                       const AlignmentConfig& config, VerificationTimes* times = nullptr);
 
+/// The database's full models as occlusion and scoring see them: each on a voxel grid of
+/// config.model_leaf (as stored when 0), in full-model order. Parallel; the same on any threads.
+std::vector<Points> verification_models(const ModelDatabase& database, const VerificationConfig& config);
+
 /// When `candidate` (of cluster c) is aligned, occlude_model and score_model give it its
-/// evidence; otherwise it is left as it is. The verdict is left to the caller's rule.
-void gather_evidence(Candidate& candidate, const ModelDatabase& database, const VerificationWorld& world,
+/// evidence, from models[candidate.full_model] (verification_models); otherwise it is left as it
+/// is. The verdict is left to the caller's rule. Throws std::out_of_range for a full model that
+/// `models` lacks.
+void gather_evidence(Candidate& candidate, std::span<const Points> models, const VerificationWorld& world,
                      const ScanClusters& clusters, std::size_t c, VerificationTimes* times = nullptr);
 
 }  // namespace vpod
