@@ -37,6 +37,8 @@ if [ "${1:-}" = "--sanitize" ]; then
     DetectorOptionsCli.FarPointsAreCountedAndFarCoordinatesRecentredNotRounded
     DetectorOptionsCli.EveryComputingCommandTakesThreadsAndAnswersTheSameOnAny
     DetectorOptionsCli.DetectWarnsOfAFloorNotAtZeroASensorInAClusterAndAnotherScansTruth
+    VpodCli.DbBuildDefaultTakesTheObjectsOfEveryObjectsFolder
+    SensorOptions.DbBuildFromModelsTakesTheNormalRadiusFromTheManifestsSensor
   )
   exclude=("-E" "^($(IFS='|'; echo "${heavy_tests[*]}"))\$")
 else
