@@ -56,9 +56,9 @@ struct RetrievalConfig {
     float vfh_weight = 0.0025f;
     /// At most one entry per full model, its nearest (of the view and its cuts): k candidates are
     /// then k views, where several cuts of one view would otherwise take a third of them (office_05,
-    /// top 32: 56 of 173 aligned candidates repeated a view). On office30-tune 16 such candidates
-    /// find 55 objects with 7 false furniture, 20 find 58 / 7, against 50 / 11 and 54 / 8 with
-    /// repeats; at 32 repeats catch up (61 / 6), at twice the verification time.
+    /// top 32: 56 of 173 aligned candidates repeated a view). On office30-tune 12 such candidates
+    /// find 51 objects with 9 false furniture, 16 find 55 / 7, 20 58 / 7, against 44 / 11, 48 / 11
+    /// and 53 / 8 with repeats; at 32 repeats catch up (61 / 6), at twice the verification time.
     bool one_per_model = true;
 };
 
