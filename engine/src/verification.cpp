@@ -24,11 +24,16 @@ double ms_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-/// The largest finite z of `points`; -infinity for none.
-float highest_z(const Points& points) {
+/// The largest finite z of `points` (with `columns`, of those columns alone); -infinity for none.
+float highest_z(const Points& points, const Indices* columns = nullptr) {
     float top = -std::numeric_limits<float>::infinity();
-    for (Eigen::Index i = 0; i < points.cols(); ++i)
+    const auto take = [&](Eigen::Index i) {
         if (std::isfinite(points(2, i))) top = std::max(top, points(2, i));
+    };
+    if (columns)
+        for (const std::uint32_t i : *columns) take(i);
+    else
+        for (Eigen::Index i = 0; i < points.cols(); ++i) take(i);
     return top;
 }
 
@@ -134,16 +139,18 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry_ind
     const auto& cluster = scan.verified(c);
     const ModelEntry& entry = database.entries.at(entry_index);
     const FullModel& full = database.full_models.at(entry.full_model);
-    const Points source = database.entry_points(entry_index);
+    const Indices entry_points = entry.points.indices();
 
-    // Tops too far apart to meet with the model on the floor: rejected without an ICP.
+    // Tops too far apart to meet with the model on the floor: rejected without an ICP, and without
+    // copying the entry's points (most candidates of a scan end here).
     Alignment alignment;
-    const float top_difference = cluster.top - highest_z(source);
+    const float top_difference = cluster.top - highest_z(full.points, &entry_points);
     if (std::abs(top_difference) > config.max_top_difference) {
         alignment.floor_offset = top_difference;
         alignment.verdict = AlignmentVerdict::off_floor;
         return alignment;
     }
+    const Points source = select_points(full.points, entry_points);
 
     const Eigen::Vector3f model_ray = entry.centroid - full.viewpoint;
     const Eigen::Vector3f cluster_ray = cluster.centroid - scan.viewpoint;
