@@ -8,12 +8,18 @@
 // translation and the rotation's cosine). One ICP is serial on both sides: the detector runs
 // candidates in parallel instead.
 //
+// Point-to-plane ICP, the same case and limits with the target's normals (1 cm radius, estimated
+// once, outside the timing): BM_IcpPointToPlane/vpod/milk/threads:1 (vpod::align_icp,
+// IcpMetric::point_to_plane, rigid) against BM_IcpPointToPlane/pcl/milk
+// (pcl::IterativeClosestPointWithNormals, TransformationEstimationPointToPlaneLLS).
+//
 // Scoring (support/occlusion_case.hpp: 19,000 model points against a 32,000-point world, 2 cm):
 // BM_ScoreOneWay/vpod/office/threads:N (RadiusGrid, built inside the timing) against
 // BM_ScoreOneWay/pcl/office (pcl::KdTreeFLANN over the world, one radiusSearch per model point
 // asking for one neighbour, as a PCL user counts matches).
 
 #include "vpod/kernels/icp.hpp"
+#include "vpod/kernels/normals.hpp"
 #include "vpod/kernels/scoring.hpp"
 
 #include "../support/icp_case.hpp"
@@ -57,27 +63,97 @@ void icp_vpod(benchmark::State& state) {
     state.counters["rms_mm"] = 1000.0 * result.rms;
 }
 
-void icp_pcl(benchmark::State& state) {
-    const vpod::bench::IcpCase& c = vpod::bench::milk_icp_case();
-    const PclCloud::Ptr source = to_pcl(c.source), target = to_pcl(c.target);
-    PclCloud aligned;
+/// One PCL ICP of kind `Icp` per iteration, from the case's start, with the shared limits.
+template <typename Icp, typename Cloud>
+void time_pcl_icp(benchmark::State& state, const typename Cloud::Ptr& source, const typename Cloud::Ptr& target) {
+    Cloud aligned;
     double fitness = 0;
     bool converged = false;
     for (auto _ : state) {
-        pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+        Icp icp;
         icp.setInputSource(source);
         icp.setInputTarget(target);
         icp.setMaxCorrespondenceDistance(kCorrespondence);
         icp.setMaximumIterations(kIterations);
         icp.setTransformationEpsilon(kTranslationEpsilon * kTranslationEpsilon);
         icp.setTransformationRotationEpsilon(std::cos(kRotationEpsilonDeg * std::numbers::pi / 180.0));
-        icp.align(aligned, c.initial);
+        icp.align(aligned, vpod::bench::milk_icp_case().initial);
         fitness = icp.getFitnessScore(kCorrespondence);
         converged = icp.hasConverged();
         benchmark::DoNotOptimize(aligned.data());
     }
     state.counters["converged"] = converged;
     state.counters["rms_mm"] = 1000.0 * std::sqrt(fitness);
+}
+
+void icp_pcl(benchmark::State& state) {
+    const vpod::bench::IcpCase& c = vpod::bench::milk_icp_case();
+    time_pcl_icp<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>, PclCloud>(state, to_pcl(c.source),
+                                                                                     to_pcl(c.target));
+}
+
+/// The milk case's target with its normals (1 cm), keeping the points that have one (all but a
+/// few edge points) on both sides: vpod would count a point without one point to point, PCL
+/// not at all.
+struct PlaneTarget {
+    vpod::Points points;
+    Eigen::Matrix3Xf normals;
+};
+
+const PlaneTarget& milk_plane_target() {
+    static const PlaneTarget target = [] {
+        const vpod::Points& all = vpod::bench::milk_icp_case().target;
+        const vpod::SurfaceNormals estimated = vpod::estimate_normals(all, vpod::NormalParams{0, 0.01f, Eigen::Vector3f::Zero()});
+        std::vector<Eigen::Index> kept;
+        for (Eigen::Index i = 0; i < all.cols(); ++i)
+            if (estimated.valid[static_cast<std::size_t>(i)]) kept.push_back(i);
+        PlaneTarget made{vpod::Points(3, static_cast<Eigen::Index>(kept.size())),
+                         Eigen::Matrix3Xf(3, static_cast<Eigen::Index>(kept.size()))};
+        for (Eigen::Index j = 0; j < made.points.cols(); ++j) {
+            made.points.col(j) = all.col(kept[static_cast<std::size_t>(j)]);
+            made.normals.col(j) = estimated.normals.col(kept[static_cast<std::size_t>(j)]);
+        }
+        return made;
+    }();
+    return target;
+}
+
+void icp_plane_vpod(benchmark::State& state) {
+    const vpod::bench::IcpCase& c = vpod::bench::milk_icp_case();
+    const PlaneTarget& target = milk_plane_target();
+    const vpod::IcpParams params{.max_correspondence_distance = kCorrespondence,
+                                 .max_iterations = kIterations,
+                                 .translation_epsilon = kTranslationEpsilon,
+                                 .rotation_epsilon_deg = kRotationEpsilonDeg,
+                                 .max_source_points = static_cast<std::uint32_t>(c.source.cols()),
+                                 .metric = vpod::IcpMetric::point_to_plane};
+    vpod::IcpResult result;
+    for (auto _ : state) {
+        const vpod::PointIndex index(target.points, target.normals);
+        result = vpod::align_icp(c.source, index, c.initial, params);
+        benchmark::DoNotOptimize(result);
+    }
+    state.counters["converged"] = result.converged;
+    state.counters["iterations"] = result.iterations;
+    state.counters["rms_mm"] = 1000.0 * result.rms;
+}
+
+void icp_plane_pcl(benchmark::State& state) {
+    const vpod::bench::IcpCase& c = vpod::bench::milk_icp_case();
+    const PlaneTarget& plane = milk_plane_target();
+    const auto with_normals = [](const vpod::Points& points, const Eigen::Matrix3Xf* normals) {
+        pcl::PointCloud<pcl::PointNormal>::Ptr cloud(new pcl::PointCloud<pcl::PointNormal>);
+        for (Eigen::Index i = 0; i < points.cols(); ++i) {
+            pcl::PointNormal p;
+            p.getVector3fMap() = points.col(i);
+            p.getNormalVector3fMap() = normals ? Eigen::Vector3f(normals->col(i)) : Eigen::Vector3f::Zero();
+            cloud->push_back(p);
+        }
+        return cloud;
+    };
+    using Cloud = pcl::PointCloud<pcl::PointNormal>;
+    time_pcl_icp<pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal>, Cloud>(
+        state, with_normals(c.source, nullptr), with_normals(plane.points, &plane.normals));
 }
 
 void score_vpod(benchmark::State& state) {
@@ -111,6 +187,10 @@ void score_pcl(benchmark::State& state) {
 const bool registered = [] {
     benchmark::RegisterBenchmark("BM_Icp/vpod/milk/threads:1", icp_vpod)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark("BM_Icp/pcl/milk", icp_pcl)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("BM_IcpPointToPlane/vpod/milk/threads:1", icp_plane_vpod)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("BM_IcpPointToPlane/pcl/milk", icp_plane_pcl)->Unit(benchmark::kMillisecond)->UseRealTime();
     vpod::bench::register_threaded("BM_ScoreOneWay/vpod/office", score_vpod);
     benchmark::RegisterBenchmark("BM_ScoreOneWay/pcl/office", score_pcl)->Unit(benchmark::kMillisecond)->UseRealTime();
     return true;

@@ -3,14 +3,17 @@
 #include "point_kd_tree.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vpod {
@@ -18,11 +21,20 @@ namespace vpod {
 struct PointIndex::Impl {
     // Leaves of 10 points: measured 10-15 % faster bounded 1-NN than FLANN's 15 on 10k clusters.
     static constexpr std::size_t kLeafSize = 10;
-    explicit Impl(const Points& points) : tree(points, nullptr, kLeafSize) {}
+    Impl(const Points& points, Eigen::Matrix3Xf point_normals)
+        : tree(points, nullptr, kLeafSize), normals(std::move(point_normals)) {}
     detail::PointKdTree tree;
+    Eigen::Matrix3Xf normals;  ///< by column of the indexed cloud; empty: none
 };
 
-PointIndex::PointIndex(const Points& points) : impl_(std::make_unique<Impl>(points)) {}
+PointIndex::PointIndex(const Points& points) : impl_(std::make_unique<Impl>(points, Eigen::Matrix3Xf())) {}
+
+PointIndex::PointIndex(const Points& points, const Eigen::Matrix3Xf& normals) {
+    if (normals.cols() != points.cols())
+        throw std::invalid_argument("PointIndex: " + std::to_string(normals.cols()) + " normals for " +
+                                    std::to_string(points.cols()) + " points");
+    impl_ = std::make_unique<Impl>(points, normals);
+}
 
 PointIndex::~PointIndex() = default;
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
@@ -30,25 +42,48 @@ PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
 
 std::size_t PointIndex::size() const noexcept { return impl_->tree.size(); }
 
+bool PointIndex::has_normals() const noexcept { return impl_->normals.cols() > 0; }
+
 PointIndex::Nearest PointIndex::nearest(const Eigen::Vector3f& query, float max_distance) const {
     const std::optional<detail::PointKdTree::Nearest> found = impl_->tree.nearest_within(query, max_distance);
     if (!found) return {};
-    return {found->index, found->squared_distance, found->point};
+    const Eigen::Vector3f normal = has_normals() ? Eigen::Vector3f(impl_->normals.col(found->index)) : Eigen::Vector3f::Zero();
+    return {found->index, found->squared_distance, found->point, normal};
 }
 
 namespace {
 
-/// Sums over the correspondences at one transform, in double (Umeyama's moments).
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+/// Sums over the correspondences at one transform, in double: Umeyama's moments, and for point to
+/// plane the normal equations J^T J x = -J^T r of the residuals r = n . (a - b), J = [a x n, n],
+/// x = (alpha, beta, gamma, t) (PCL's linearisation).
 struct Pairs {
     std::uint32_t count = 0;
     double squared_error = 0;
     Eigen::Vector3d source_sum = Eigen::Vector3d::Zero(), target_sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();  // sum of source * target^T
+    Matrix6d plane_jtj = Matrix6d::Zero();
+    Vector6d plane_jtr = Vector6d::Zero();
+
+    void add_plane_residual(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& normal,
+                            double weight = 1) {
+        Vector6d j;
+        j << a.cross(normal), normal;
+        plane_jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, weight);
+        plane_jtr += weight * j * normal.dot(a - b);
+    }
+    /// |a - b|^2 as the residuals along the three axes.
+    void add_point_residual(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double weight) {
+        for (int axis = 0; axis < 3; ++axis) add_plane_residual(a, b, Eigen::Vector3d::Unit(axis), weight);
+    }
 };
 
 /// Pairs each transformed source point with its nearest target point within the bound.
 Pairs correspond(const std::vector<Eigen::Vector3f>& source, const PointIndex& target, const Eigen::Matrix4d& transform,
-                 float max_distance) {
+                 const IcpParams& params) {
+    const float max_distance = params.max_correspondence_distance;
     const Eigen::Matrix3f rotation = transform.topLeftCorner<3, 3>().cast<float>();
     const Eigen::Vector3f translation = transform.topRightCorner<3, 1>().cast<float>();
     Pairs pairs;
@@ -62,16 +97,66 @@ Pairs correspond(const std::vector<Eigen::Vector3f>& source, const PointIndex& t
         pairs.source_sum += a;
         pairs.target_sum += b;
         pairs.cross += a * b.transpose();
+        if (params.metric != IcpMetric::point_to_plane) continue;
+        if (nearest.normal.isZero()) {
+            pairs.add_point_residual(a, b, 1);
+        } else {
+            pairs.add_plane_residual(a, b, nearest.normal.cast<double>());
+            if (params.point_to_point_weight > 0) pairs.add_point_residual(a, b, params.point_to_point_weight);
+        }
     }
     return pairs;
+}
+
+/// The point-to-plane motion: the normal equations restricted to the parameters `kind` may move
+/// (rigid all six; upright gamma and t; planar gamma, tx and ty), solved by the pseudo-inverse,
+/// R = Rz(gamma) Ry(beta) Rx(alpha) as PCL builds it, but turning about the pairs' source
+/// centroid c rather than the origin: PCL's linearisation about the origin couples a turn with a
+/// shift by the lever arm, so that a few degrees' step on a cluster metres from the sensor
+/// misses by centimetres and ICP oscillates. The sums were taken about the origin: with
+/// a = a' + c, J = [a x n, n] = A J' for A = [[I, [c]x], [0, I]], so J'J'^T = A^-1 (J J^T) A^-T and
+/// J' r = A^-1 (J r). Where c is the origin this is PCL's step. A direction the pairs leave
+/// (nearly) undetermined, with a curvature below 1e-9 of the largest, gets no motion: a flat
+/// target lets the source slide along it, and a least-squares step would be noise. nullopt when
+/// no direction is determined.
+std::optional<Eigen::Matrix4d> fit_plane_motion(const Pairs& pairs, IcpMotion kind) {
+    const Eigen::Vector3d c = pairs.source_sum / pairs.count;
+    Matrix6d to_centroid = Matrix6d::Identity();  // A^-1
+    to_centroid.topRightCorner<3, 3>() << 0, c.z(), -c.y(), -c.z(), 0, c.x(), c.y(), -c.x(), 0;
+    const Matrix6d jtj = to_centroid * Matrix6d(pairs.plane_jtj.selfadjointView<Eigen::Upper>()) * to_centroid.transpose();
+    const Vector6d jtr = to_centroid * pairs.plane_jtr;
+
+    const int first = kind == IcpMotion::rigid ? 0 : 2;
+    const int size = kind == IcpMotion::planar ? 3 : 6 - first;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(jtj.block(first, first, size, size));
+    const Eigen::VectorXd curvature = eigen.eigenvalues();
+    if (eigen.info() != Eigen::Success || !(curvature.maxCoeff() > 0)) return std::nullopt;
+    const Eigen::VectorXd along = eigen.eigenvectors().transpose() * -jtr.segment(first, size);
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(size);
+    for (int i = 0; i < size; ++i)
+        if (curvature(i) > 1e-9 * curvature.maxCoeff()) step += eigen.eigenvectors().col(i) * (along(i) / curvature(i));
+    Vector6d x = Vector6d::Zero();
+    x.segment(first, size) = step;
+    if (!x.allFinite()) return std::nullopt;
+    const Eigen::Matrix3d rotation = (Eigen::AngleAxisd(x(2), Eigen::Vector3d::UnitZ()) *
+                                      Eigen::AngleAxisd(x(1), Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(x(0), Eigen::Vector3d::UnitX()))
+                                         .toRotationMatrix();
+    Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();
+    motion.topLeftCorner<3, 3>() = rotation;
+    motion.topRightCorner<3, 1>() = c - rotation * c + x.tail<3>();
+    return motion;
 }
 
 /// The motion of the allowed kind minimising the pairs' squared distances, from H = sum (a - ā)
 /// (b - b̄)^T. Rigid (Kabsch): H = U S V^T, R = V diag(1, 1, det(V U^T)) U^T. Upright: the turn
 /// about z by atan2(H01 - H10, H00 + H11), which maximises the horizontal part of the trace.
 /// Either way t = b̄ - R ā; planar keeps only its horizontal part, which for a turn about z is
-/// still the best shift.
-Eigen::Matrix4d fit_motion(const Pairs& pairs, IcpMotion kind) {
+/// still the best shift. Point to plane fits fit_plane_motion instead, and this where that is
+/// undetermined.
+Eigen::Matrix4d fit_motion(const Pairs& pairs, IcpMotion kind, IcpMetric metric) {
+    if (metric == IcpMetric::point_to_plane)
+        if (const std::optional<Eigen::Matrix4d> motion = fit_plane_motion(pairs, kind)) return *motion;
     const double n = pairs.count;
     const Eigen::Vector3d a = pairs.source_sum / n, b = pairs.target_sum / n;
     const Eigen::Matrix3d h = pairs.cross - n * a * b.transpose();
@@ -95,12 +180,16 @@ double rotation_angle_deg(const Eigen::Matrix3d& rotation) {
     return std::acos(c) * 180.0 / std::numbers::pi;
 }
 
-void check(const IcpParams& params, const Eigen::Matrix4f& initial) {
+void check(const IcpParams& params, const PointIndex& target, const Eigen::Matrix4f& initial) {
+    if (params.metric == IcpMetric::point_to_plane && !target.has_normals())
+        throw std::invalid_argument("align_icp: point_to_plane needs a target index built with normals");
     const auto positive = [](double v) { return v > 0 && std::isfinite(v); };
     if (!positive(params.max_correspondence_distance))
         throw std::invalid_argument("align_icp: max_correspondence_distance must be positive and finite");
     if (!positive(params.translation_epsilon) || !positive(params.rotation_epsilon_deg))
         throw std::invalid_argument("align_icp: the convergence epsilons must be positive and finite");
+    if (!(params.point_to_point_weight >= 0) || !std::isfinite(params.point_to_point_weight))
+        throw std::invalid_argument("align_icp: point_to_point_weight must be finite and >= 0");
     if (params.max_source_points < 3 || params.coarse_source_points < 3)
         throw std::invalid_argument("align_icp: max_source_points and coarse_source_points must be at least 3");
     const Eigen::Matrix3f r = initial.topLeftCorner<3, 3>();
@@ -134,9 +223,9 @@ struct Phase {
 void run_phase(Phase& phase, const std::vector<Eigen::Vector3f>& points, const PointIndex& target, double scale,
                const IcpParams& params) {
     for (;;) {
-        phase.pairs = correspond(points, target, phase.transform, params.max_correspondence_distance);
+        phase.pairs = correspond(points, target, phase.transform, params);
         if (phase.small_step || phase.pairs.count < 3 || phase.iterations == params.max_iterations) return;
-        const Eigen::Matrix4d motion = fit_motion(phase.pairs, params.motion);
+        const Eigen::Matrix4d motion = fit_motion(phase.pairs, params.motion, params.metric);
         phase.transform = motion * phase.transform;
         ++phase.iterations;
         phase.small_step = motion.topRightCorner<3, 1>().norm() < scale * params.translation_epsilon &&
@@ -154,7 +243,7 @@ bool fits_better(const Pairs& a, const Pairs& b) {
 IcpResult align_icp(const Points& source, const PointIndex& target, std::span<const Eigen::Matrix4f> starts,
                     const IcpParams& params) {
     if (starts.empty()) throw std::invalid_argument("align_icp: at least one initial transform is needed");
-    for (const Eigen::Matrix4f& initial : starts) check(params, initial);
+    for (const Eigen::Matrix4f& initial : starts) check(params, target, initial);
     std::vector<Eigen::Vector3f> finite;
     finite.reserve(static_cast<std::size_t>(source.cols()));
     for (Eigen::Index i = 0; i < source.cols(); ++i)
@@ -201,6 +290,14 @@ const char* icp_motion_name(IcpMotion motion) {
         case IcpMotion::rigid: return "rigid";
         case IcpMotion::upright: return "upright";
         case IcpMotion::planar: return "planar";
+    }
+    return "?";
+}
+
+const char* icp_metric_name(IcpMetric metric) {
+    switch (metric) {
+        case IcpMetric::point_to_point: return "point_to_point";
+        case IcpMetric::point_to_plane: return "point_to_plane";
     }
     return "?";
 }

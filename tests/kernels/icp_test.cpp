@@ -1,4 +1,5 @@
 #include "vpod/kernels/icp.hpp"
+#include "vpod/kernels/normals.hpp"
 
 #include "vpod/io/cloud_io.hpp"
 
@@ -96,6 +97,106 @@ TEST_F(MilkCarton, UprightAndPlanarMotionsRecoverATurnAboutZAndNeverTilt) {
                                             {.max_correspondence_distance = 0.05f, .motion = IcpMotion::upright});
     EXPECT_GT(tilt_from_upright_deg(rigid_fit.transform.topLeftCorner<3, 3>()), 7.0);
     EXPECT_LT(tilt_from_upright_deg(upright_fit.transform.topLeftCorner<3, 3>()), 1e-4);
+}
+
+/// The target's normals, as the detector estimates a cluster's (ScanClusters).
+Eigen::Matrix3Xf normals_of(const Points& points, float radius) {
+    return estimate_normals(points, NormalParams{0, radius, Eigen::Vector3f::Zero()}).normals;
+}
+
+TEST_F(MilkCarton, PointToPlaneRecoversTheMotionOfEveryKindInFewerUpdates) {
+    const Eigen::Matrix4f turned = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
+    const Eigen::Matrix4f tilted = rigid({0.2f, 0.3f, 1.0f}, 12.0, {0.03f, -0.02f, 0.01f});
+    const PointIndex index(target, normals_of(target, 0.01f));
+    ASSERT_TRUE(index.has_normals());
+    for (const IcpMotion motion : {IcpMotion::rigid, IcpMotion::upright, IcpMotion::planar}) {
+        SCOPED_TRACE(icp_motion_name(motion));
+        const Eigen::Matrix4f moved = motion == IcpMotion::rigid ? tilted : turned;
+        const Points source = transformed(target, moved);
+        const Eigen::Matrix4f initial = centroid_start(source, target);
+        const Eigen::Matrix4f expected = moved.inverse();
+        const IcpParams plane{.max_correspondence_distance = 0.05f, .motion = motion, .metric = IcpMetric::point_to_plane};
+        IcpParams point = plane;
+        point.metric = IcpMetric::point_to_point;
+        const IcpResult by_plane = align_icp(source, index, initial, plane);
+        const IcpResult by_point = align_icp(source, index, initial, point);
+        EXPECT_TRUE(by_plane.converged);
+        EXPECT_LT(rotation_error_deg(by_plane.transform, expected), 0.05);
+        EXPECT_LT((by_plane.transform.topLeftCorner<2, 4>().rightCols<1>() - expected.topLeftCorner<2, 4>().rightCols<1>()).norm(),
+                  5e-4f);
+        EXPECT_NEAR(by_plane.transform(2, 3), motion == IcpMotion::planar ? initial(2, 3) : expected(2, 3), 5e-4f);
+        if (motion != IcpMotion::rigid) {
+            EXPECT_LT(tilt_from_upright_deg(by_plane.transform.topLeftCorner<3, 3>()), 1e-4);
+        }
+        EXPECT_LT(by_plane.iterations, by_point.iterations);
+    }
+}
+
+TEST_F(MilkCarton, PointToPlaneTurnsAboutThePairsNotTheOrigin) {
+    // The same case 20 m from the origin (a cluster far from the sensor) must converge as near
+    // it: a turn linearised about the origin would miss by the lever arm (a few centimetres a
+    // degree at 20 m) and oscillate.
+    const Eigen::Matrix4f moved = rigid({0, 0, 1}, 9.0, {0.03f, -0.02f, 0.01f});
+    const Eigen::Vector3f far(20.0f, -12.0f, 0.5f);
+    const Points near_target = target.colwise() - centroid(target);
+    const Points far_target = near_target.colwise() + far;
+    const Eigen::Matrix3Xf normals = normals_of(near_target, 0.01f);
+    const IcpParams params{.max_correspondence_distance = 0.05f, .motion = IcpMotion::upright,
+                           .metric = IcpMetric::point_to_plane};
+    const Points near_source = transformed(near_target, moved);
+    const Points far_source = near_source.colwise() + far;
+    const IcpResult near_fit =
+        align_icp(near_source, PointIndex(near_target, normals), centroid_start(near_source, near_target), params);
+    const IcpResult far_fit =
+        align_icp(far_source, PointIndex(far_target, normals), centroid_start(far_source, far_target), params);
+    ASSERT_TRUE(near_fit.converged && far_fit.converged);
+    EXPECT_NEAR(static_cast<double>(far_fit.iterations), static_cast<double>(near_fit.iterations), 1.0);
+    const Eigen::Matrix4f expected = moved.inverse();
+    for (const IcpResult* fit : {&near_fit, &far_fit}) {
+        EXPECT_LT(rotation_error_deg(fit->transform, expected), 0.05);
+        EXPECT_LT(fit->rms, 1e-3f);
+    }
+}
+
+TEST(AlignIcp, PointToPlaneOnAFlatTargetSlidesNowhereAlongIt) {
+    // A 1 m square of floor and the same square 2 cm higher and shifted sideways: the normals
+    // fix only the height, and the sideways shift, which nothing determines, is left alone.
+    Points floor(3, 21 * 21);
+    for (int i = 0; i < 21; ++i)
+        for (int j = 0; j < 21; ++j)
+            floor.col(i * 21 + j) = Eigen::Vector3f(0.05f * static_cast<float>(i), 0.05f * static_cast<float>(j), 0);
+    Eigen::Matrix3Xf up(3, floor.cols());
+    up.colwise() = Eigen::Vector3f::UnitZ();
+    const PointIndex index(floor, up);
+    const Points source = (floor.colwise() + Eigen::Vector3f(0.01f, 0, 0.02f)).eval();
+    const IcpResult result = align_icp(source, index, Eigen::Matrix4f::Identity(),
+                                       {.max_correspondence_distance = 0.1f, .motion = IcpMotion::upright,
+                                        .metric = IcpMetric::point_to_plane});
+    EXPECT_TRUE(result.converged);
+    EXPECT_NEAR(result.transform(2, 3), -0.02f, 1e-5f);
+    EXPECT_NEAR(result.transform(0, 3), 0.0f, 1e-5f);
+    EXPECT_NEAR(result.transform(1, 3), 0.0f, 1e-5f);
+    EXPECT_LT(rotation_error_deg(result.transform, Eigen::Matrix4f::Identity()), 1e-3);
+    // With the pairs' point-to-point distances beside the planes, the shift is undone too.
+    const IcpResult held = align_icp(source, index, Eigen::Matrix4f::Identity(),
+                                     {.max_correspondence_distance = 0.1f, .max_iterations = 200,
+                                      .motion = IcpMotion::upright, .metric = IcpMetric::point_to_plane,
+                                      .point_to_point_weight = 0.1});
+    EXPECT_NEAR(held.transform(0, 3), -0.01f, 1e-4f);
+    EXPECT_NEAR(held.transform(2, 3), -0.02f, 1e-5f);
+}
+
+TEST(AlignIcp, PointToPlaneTakesPointToPointPairsWhereATargetPointHasNoNormal) {
+    // Normals all missing: every pair counts its three axes, which is the point-to-point
+    // distance again, so the two metrics end at the same shift.
+    const Points target = Points::Random(3, 200);
+    const PointIndex index(target, Eigen::Matrix3Xf::Zero(3, target.cols()));
+    EXPECT_EQ(index.nearest(target.col(5), 1e-3f).normal, Eigen::Vector3f::Zero());
+    const Points source = (target.colwise() + Eigen::Vector3f(0.004f, -0.003f, 0.002f)).eval();
+    const IcpParams plane{.max_correspondence_distance = 0.05f, .motion = IcpMotion::upright,
+                          .metric = IcpMetric::point_to_plane};
+    const IcpResult result = align_icp(source, index, Eigen::Matrix4f::Identity(), plane);
+    EXPECT_LT((result.transform.topRightCorner<3, 1>() - Eigen::Vector3f(-0.004f, 0.003f, -0.002f)).norm(), 1e-5f);
 }
 
 TEST_F(MilkCarton, IdentityIsAFixedPoint) {
@@ -221,6 +322,14 @@ TEST(AlignIcp, RejectsBadParameters) {
     Eigen::Matrix4f nan = Eigen::Matrix4f::Identity();
     nan(0, 3) = std::numeric_limits<float>::quiet_NaN();
     EXPECT_THROW(align_icp(points, index, nan), std::invalid_argument);
+    // Point to plane needs normals, and an index takes one per point.
+    EXPECT_THROW(align_icp(points, index, Eigen::Matrix4f::Identity(), {.metric = IcpMetric::point_to_plane}),
+                 std::invalid_argument);
+    EXPECT_THROW(PointIndex(points, Eigen::Matrix3Xf::Zero(3, 9)), std::invalid_argument);
+    const PointIndex with_normals(points, Eigen::Matrix3Xf::Zero(3, 10));
+    EXPECT_THROW(align_icp(points, with_normals, Eigen::Matrix4f::Identity(),
+                           {.metric = IcpMetric::point_to_plane, .point_to_point_weight = -1}),
+                 std::invalid_argument);
 }
 
 TEST(TiltFromUpright, YawIsUprightAndRollIsTilt) {

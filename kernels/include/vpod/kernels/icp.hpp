@@ -1,11 +1,14 @@
 #pragma once
-// Rigid point-to-point ICP (paper IV-C): refines the centroid alignment of a partial model
-// (source) onto its cluster (target). The target's nearest-neighbour index is built once per
-// cluster and shared by every candidate aligned onto it, from any number of threads.
+// Rigid ICP (paper IV-C): refines the centroid alignment of a partial model (source) onto its
+// cluster (target). The target's nearest-neighbour index is built once per cluster and shared by
+// every candidate aligned onto it, from any number of threads.
 //
 // Each iteration pairs every source point with its nearest target point closer than
-// max_correspondence_distance and solves the closed-form rigid fit of the pairs (Kabsch /
-// Umeyama without scale, sums in double). One ICP runs on one thread: the detector
+// max_correspondence_distance and fits the motion to the pairs, sums in double: point to point,
+// the closed-form fit (Kabsch / Umeyama without scale); point to plane, the linearised
+// least-squares fit of the distances along the target's normals (PCL's
+// TransformationEstimationPointToPlaneLLS, turned about the pairs' centroid rather than the
+// origin). One ICP runs on one thread: the detector
 // parallelises over candidates, so results never depend on the thread count.
 
 #include "vpod/kernels/types.hpp"
@@ -24,20 +27,27 @@ namespace vpod {
 class PointIndex {
 public:
     explicit PointIndex(const Points& points);
+    /// With a normal per point (3 x points.cols(); a zero column: none), for point-to-plane ICP.
+    /// Throws std::invalid_argument for another column count.
+    PointIndex(const Points& points, const Eigen::Matrix3Xf& normals);
     ~PointIndex();
     PointIndex(PointIndex&&) noexcept;
     PointIndex& operator=(PointIndex&&) noexcept;
 
     /// Finite points indexed.
     std::size_t size() const noexcept;
+    /// Whether it was built with normals.
+    bool has_normals() const noexcept;
 
     /// One search result: the point's column in the indexed cloud (no_point when none was
-    /// found), its squared distance to the query and its coordinates.
+    /// found), its squared distance to the query, its coordinates and its normal (zero when the
+    /// index has none for it).
     static constexpr std::uint32_t no_point = std::numeric_limits<std::uint32_t>::max();
     struct Nearest {
         std::uint32_t index = no_point;
         float squared_distance = std::numeric_limits<float>::infinity();
         Eigen::Vector3f point = Eigen::Vector3f::Zero();
+        Eigen::Vector3f normal = Eigen::Vector3f::Zero();
     };
 
     /// The nearest indexed point strictly closer than max_distance. The bound prunes the
@@ -63,6 +73,20 @@ enum class IcpMotion {
 /// "rigid", "upright", "planar".
 const char* icp_motion_name(IcpMotion motion);
 
+/// What an update minimises.
+enum class IcpMetric {
+    point_to_point,  ///< squared distances of the pairs
+    /// Squared distances along the target point's normal, linearised in the rotation angles:
+    /// a plane-shaped target lets the source slide along it instead of pinning each point to its
+    /// pair, so a partial view settles in a few updates rather than creeping. A pair whose
+    /// target point has no normal counts its point-to-point distance. Needs a PointIndex with
+    /// normals.
+    point_to_plane,
+};
+
+/// "point_to_point", "point_to_plane".
+const char* icp_metric_name(IcpMetric metric);
+
 struct IcpParams {
     /// Pairs farther apart than this (metres) are not correspondences; must be > 0. It must
     /// cover the centroid alignment's error, and it also bounds every search (hence the speed).
@@ -84,6 +108,13 @@ struct IcpParams {
     /// points close as well. >= max_source_points turns the coarse phase off; must be >= 3.
     std::uint32_t coarse_source_points = 250;
     IcpMotion motion = IcpMotion::rigid;
+    IcpMetric metric = IcpMetric::point_to_point;
+    /// Point to plane only: each pair's point-to-point distance also counts, with this weight
+    /// (>= 0; 0 is PCL's pure point-to-plane objective). Along the normals alone a partial view
+    /// whose surfaces are mostly one plane (a table top, a seat) leaves the slide along it
+    /// nearly free, and its least-squares step can throw the source out of reach of its pairs;
+    /// a small weight holds those directions to the pairs and leaves the others to the planes.
+    double point_to_point_weight = 0;
 };
 
 struct IcpResult {
@@ -105,7 +136,9 @@ struct IcpResult {
 /// Aligns `source` (finite columns; NaN columns skipped) onto the indexed target, starting
 /// from `initial` (e.g. the centroid translation). Throws std::invalid_argument for a
 /// non-positive or non-finite correspondence distance or epsilon, max_source_points or
-/// coarse_source_points < 3, or a non-finite or non-rigid `initial` (last row not 0 0 0 1).
+/// coarse_source_points < 3, a non-finite or non-rigid `initial` (last row not 0 0 0 1), a
+/// negative or non-finite point_to_point_weight, or point_to_plane with a target built without
+/// normals.
 IcpResult align_icp(const Points& source, const PointIndex& target, const Eigen::Matrix4f& initial = Eigen::Matrix4f::Identity(),
                     const IcpParams& params = {});
 
