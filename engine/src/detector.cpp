@@ -203,7 +203,8 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
             result.timing.features_ms = ms_since(t);
 
             verification_start = Clock::now();
-            scan_clusters.emplace(segmented.points, cluster_points, centroids, kept, viewpoint);
+            scan_clusters.emplace(segmented.points, cluster_points, centroids, kept, viewpoint,
+                                  config_.verification.alignment);
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const auto& r) {
                 for (std::size_t w = r.begin(); w != r.end(); ++w)
                     work[w].candidate = align_match(database_, work[w].match, *scan_clusters, work[w].detection,

@@ -1,5 +1,6 @@
 #include "vpod/engine/verification.hpp"
 
+#include "vpod/kernels/normals.hpp"
 #include "vpod/kernels/voxel_grid.hpp"
 
 #include <tbb/parallel_for.h>
@@ -87,6 +88,10 @@ void validate_verification_config(const VerificationConfig& c) {
     if (!(c.alignment.icp.max_correspondence_distance > 0) || !std::isfinite(c.alignment.icp.max_correspondence_distance))
         fail("the ICP correspondence distance must be finite and > 0");
     if (c.alignment.icp.coarse_source_points < 3) fail("the ICP coarse phase needs at least 3 points");
+    if (!(c.alignment.target_normal_radius > 0) || !std::isfinite(c.alignment.target_normal_radius))
+        fail("target_normal_radius must be finite and > 0");
+    if (!(c.alignment.icp.point_to_point_weight >= 0) || !std::isfinite(c.alignment.icp.point_to_point_weight))
+        fail("the ICP point_to_point_weight must be finite and >= 0");
     if (c.alignment.turn_starts < 1 || c.alignment.turn_starts > kMaxTurnStarts)
         fail("turn_starts must be in [1, " + std::to_string(kMaxTurnStarts) + "]");
     if (!(c.score_radius > 0) || !std::isfinite(c.score_radius)) fail("score_radius must be finite and > 0");
@@ -98,7 +103,7 @@ void validate_verification_config(const VerificationConfig& c) {
 
 ScanClusters::ScanClusters(const Points& world, std::span<const Indices> clusters,
                            std::span<const Eigen::Vector3f> centroids, std::span<const std::uint8_t> verified,
-                           const Eigen::Vector3f& viewpoint)
+                           const Eigen::Vector3f& viewpoint, const AlignmentConfig& alignment)
     : impl_(std::make_unique<Impl>()) {
     if (verified.size() != clusters.size() || centroids.size() != clusters.size())
         throw std::invalid_argument("ScanClusters: one centroid and one verified flag per cluster are needed");
@@ -107,6 +112,9 @@ ScanClusters::ScanClusters(const Points& world, std::span<const Indices> cluster
             if (i >= world.cols())
                 throw std::invalid_argument("ScanClusters: cluster " + std::to_string(c) + " has index " +
                                             std::to_string(i) + " out of range");
+    const bool normals = alignment.icp.metric == IcpMetric::point_to_plane;
+    if (normals && !(alignment.target_normal_radius > 0 && std::isfinite(alignment.target_normal_radius)))
+        throw std::invalid_argument("ScanClusters: target_normal_radius must be finite and > 0");
     impl_->viewpoint = viewpoint;
     impl_->clusters.resize(clusters.size());
     tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
@@ -115,7 +123,11 @@ ScanClusters::ScanClusters(const Points& world, std::span<const Indices> cluster
         if (!verified[c]) return;
         cluster.points = select_points(world, clusters[c]);
         cluster.top = highest_z(cluster.points);
-        cluster.icp_target = std::make_unique<PointIndex>(cluster.points);
+        cluster.icp_target =
+            normals ? std::make_unique<PointIndex>(
+                          cluster.points,
+                          estimate_normals(cluster.points, NormalParams{0, alignment.target_normal_radius, viewpoint}).normals)
+                    : std::make_unique<PointIndex>(cluster.points);
     });
 }
 

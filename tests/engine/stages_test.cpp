@@ -188,7 +188,7 @@ struct OwnModelWorld {
         : full(model),
           clusters{cluster},
           centroids{(select_points(points, cluster).rowwise().sum() / static_cast<float>(cluster.size()))},
-          scan(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint),
+          scan(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint, AlignmentConfig{}),
           world(points, clusters, model.viewpoint, 0.05f, VerificationConfig{}) {}
 
     Candidate verified(const ModelDatabase& db) const {
@@ -289,7 +289,8 @@ TEST(VerifyStages, AModelSeenFromItsOtherSideIsTurnedRoundByASecondStart) {
 TEST(VerifyStages, AClusterRaisedByAShelfAboveTheModelStartsFromTheFloorToo) {
     // The cluster is the model and a shelf board above it: its centroid is higher than the
     // model's by more than max_floor_offset, so the centroid start lifts the model off the floor;
-    // the start from the model's own height pairs every model point and wins.
+    // the start from the model's own height pairs every model point and wins, with either metric;
+    // the centroid start alone leaves the model off the floor or loses its pairs.
     const ModelDatabase& db = chair_database();
     const FullModel& full = db.full_models[0];
     const Eigen::Vector3f centre = db.entries[0].centroid;
@@ -297,17 +298,21 @@ TEST(VerifyStages, AClusterRaisedByAShelfAboveTheModelStartsFromTheFloorToo) {
     Points points(3, full.points.cols() + shelf.cols());
     points << full.points, shelf;
     const OwnModelWorld own(full, points, all_columns(points));
-    AlignmentConfig config;
-    ASSERT_GT(own.centroids[0].z() - centre.z(), config.max_floor_offset);
-    config.max_top_difference = std::numeric_limits<float>::infinity();  // the shelf is the cluster's top
+    for (const IcpMetric metric : {IcpMetric::point_to_plane, IcpMetric::point_to_point}) {
+        SCOPED_TRACE(icp_metric_name(metric));
+        AlignmentConfig config;
+        config.icp.metric = metric;
+        ASSERT_GT(own.centroids[0].z() - centre.z(), config.max_floor_offset);
+        config.max_top_difference = std::numeric_limits<float>::infinity();  // the shelf is the cluster's top
 
-    const Alignment from_floor = align_candidate(db, 0, own.scan, 0, config);
-    EXPECT_EQ(from_floor.verdict, AlignmentVerdict::aligned);
-    EXPECT_LT(std::abs(from_floor.floor_offset), 0.01f);
-    EXPECT_LT(((from_floor.pose * centre.homogeneous()).head<3>() - centre).norm(), 0.02f);
-    config.floor_starts = false;
-    const Alignment from_centroid = align_candidate(db, 0, own.scan, 0, config);
-    EXPECT_EQ(from_centroid.verdict, AlignmentVerdict::off_floor);
+        const Alignment from_floor = align_candidate(db, 0, own.scan, 0, config);
+        EXPECT_EQ(from_floor.verdict, AlignmentVerdict::aligned);
+        EXPECT_LT(std::abs(from_floor.floor_offset), 0.01f);
+        EXPECT_LT(((from_floor.pose * centre.homogeneous()).head<3>() - centre).norm(), 0.02f);
+        config.floor_starts = false;
+        const Alignment from_centroid = align_candidate(db, 0, own.scan, 0, config);
+        EXPECT_NE(from_centroid.verdict, AlignmentVerdict::aligned);
+    }
 }
 
 TEST(VerifyStages, TopsTooFarApartAreRejectedBeforeIcp) {

@@ -89,6 +89,19 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->transform(choices({IcpMotion::planar, IcpMotion::upright, IcpMotion::rigid}, icp_motion_name))
         ->default_str(icp_motion_name(icp.motion))
         ->group(align);
+    command.add_option("--icp-metric", icp.metric,
+                       "What an ICP update minimises: point_to_plane (distances along the cluster's normals) or "
+                       "point_to_point")
+        ->transform(choices({IcpMetric::point_to_plane, IcpMetric::point_to_point}, icp_metric_name))
+        ->default_str(icp_metric_name(icp.metric))
+        ->group(align);
+    number("--icp-point-weight", icp.point_to_point_weight,
+           "point_to_plane ICP: the weight of each pair's point-to-point distance beside its distance along the normal",
+           align)
+        ->check(kFinite & CLI::NonNegativeNumber);
+    number("--icp-normal-radius", c.verification.alignment.target_normal_radius,
+           "The cluster's normals for point_to_plane ICP from its points within this radius (m)", align)
+        ->check(kFinite & CLI::PositiveNumber);
     number("--turn-starts", c.verification.alignment.turn_starts,
            "ICP starts: the bearing-matched turn and this many - 1 more about the vertical, evenly spaced", align)
         ->check(whole_number<std::uint32_t>())
@@ -194,6 +207,9 @@ json detector_config_json(const DetectorConfig& c) {
               {"icp_points", icp.max_source_points},
               {"icp_coarse_points", icp.coarse_source_points},
               {"icp_motion", icp_motion_name(icp.motion)},
+              {"icp_metric", icp_metric_name(icp.metric)},
+              {"icp_normal_radius_m", c.verification.alignment.target_normal_radius},
+              {"icp_point_to_point_weight", icp.point_to_point_weight},
               {"turn_starts", c.verification.alignment.turn_starts},
               {"floor_starts", c.verification.alignment.floor_starts},
               {"max_tilt_deg", c.verification.alignment.max_tilt_deg},

@@ -27,24 +27,38 @@ namespace vpod {
 inline constexpr std::uint32_t kMaxTurnStarts = 8;
 
 struct AlignmentConfig {
-    /// ICP from the centroid alignment. 400 source points, 100 in the coarse phase (IcpParams:
-    /// 1,000 and 250): ICP is most of the verification time of an office scan, and office30's
-    /// verified pieces are the same as with 1,000 points. Upright motion (a turn about z and a
-    /// shift): with free rotations 325 of the 727 right-class candidates on office30-tune came
-    /// out tilted past max_tilt_deg, pulled over by a partial view's one-sided pairs; upright,
-    /// none can tilt, and 33 objects are found instead of 30 at the same false furniture.
-    /// Planar motion (no vertical shift either) found 18: the library's furniture is not the
-    /// scenes' height, and the shift lets a model's top meet the scan's. At most 20 updates
-    /// (IcpParams: 50): the last ones creep by fractions of a millimetre; on office30-tune 41
-    /// objects are found with 10 false furniture against 42 and 12, at 55 % of ICP's time.
+    /// ICP from the centroid alignment, point to plane (the cluster's normals within
+    /// target_normal_radius, turns about the pairs' centroid): on point-to-point pairs a partial
+    /// view creeps, and 153 of office_05's 202 alignments still moved at the 20th update; along
+    /// the normals 8 settle it, and ICP's summed time on office_05 falls from 42-46 to 22-27 ms
+    /// (2 threads). Objects found / false furniture against point to point at 20 updates: 56 / 10
+    /// against 51 / 9 on office30-tune, 262 / 91 against 253 / 85 over the robustness table's nine
+    /// rows on the tuning scenes (6 updates 259 / 92, 10 updates 259 / 95; a point-to-point
+    /// weight of 0.02 or 0.1 beside the planes 253 / 95, 251 / 97; point to point at 12 updates
+    /// 45 / 12 on office30-tune alone). Turned about the origin, as PCL's step is, 356 of the
+    /// 2,676 candidates of office30-tune lost their pairs (icp_failed; 2 point to point).
+    /// 400 source points, 100 in the coarse phase (IcpParams: 1,000 and 250): ICP is most of the
+    /// verification time of an office scan, and office30's verified pieces are the same as with
+    /// 1,000 points. Upright motion (a turn about z and a shift): with free rotations 325 of the
+    /// 727 right-class candidates on office30-tune came out tilted past max_tilt_deg, pulled over
+    /// by a partial view's one-sided pairs; upright, none can tilt, and 33 objects are found
+    /// instead of 30 at the same false furniture. Planar motion (no vertical shift either) found
+    /// 18: the library's furniture is not the scenes' height, and the shift lets a model's top
+    /// meet the scan's.
     IcpParams icp = [] {
         IcpParams params;
         params.max_source_points = 400;
         params.coarse_source_points = 100;
-        params.max_iterations = 20;
+        params.max_iterations = 8;
         params.motion = IcpMotion::upright;
+        params.metric = IcpMetric::point_to_plane;
         return params;
     }();
+    /// The cluster's normals for point-to-plane ICP, from its own points within this radius
+    /// (metres, > 0; unused point to point). 5 cm, not the descriptors' 3 cm: ICP wants the
+    /// surface's direction over a correspondence's reach, not its detail. Over the nine tuning
+    /// rows 4 cm found 255 objects with 92 false furniture, 6 cm 251 / 96.
+    float target_normal_radius = 0.05f;
     /// ICP starts from this many turns of the bearing-matched model about its vertical, evenly
     /// spaced (1: the bearing alone; 2: also turned by 180 deg), in [1, kMaxTurnStarts]; every
     /// start runs ICP's coarse phase and the one that pairs most points is refined (align_icp's
@@ -116,10 +130,12 @@ class ScanClusters {
 public:
     /// `world`: the segmented scan; `clusters`: index lists into it, with their `centroids`
     /// (SegmentedCluster's); `verified[c]`: whether cluster c will have candidates (others get no
-    /// per-cluster structures). Throws std::invalid_argument for spans of different sizes or an
-    /// index out of range.
+    /// per-cluster structures); `alignment`: the ICP the clusters will be aligned with (point to
+    /// plane needs their normals, estimated here). Throws std::invalid_argument for spans of
+    /// different sizes, an index out of range or a bad normal radius.
     ScanClusters(const Points& world, std::span<const Indices> clusters, std::span<const Eigen::Vector3f> centroids,
-                 std::span<const std::uint8_t> verified, const Eigen::Vector3f& viewpoint);
+                 std::span<const std::uint8_t> verified, const Eigen::Vector3f& viewpoint,
+                 const AlignmentConfig& alignment);
     ~ScanClusters();
     ScanClusters(ScanClusters&&) noexcept;
     ScanClusters& operator=(ScanClusters&&) noexcept;
