@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <limits>
 #include <fstream>
+#include <utility>
 #include <map>
 #include <sstream>
 #include <string>
@@ -199,6 +200,31 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
         const std::string option = bad.substr(0, bad.find(' '));
         EXPECT_NE((result.err + result.out).find(option), std::string::npos) << bad << ": " << result.err;
         EXPECT_FALSE(std::filesystem::exists(dir_ / "x.json")) << bad;
+    }
+}
+
+TEST_F(DetectorOptionsCli, ABadGroundTruthValueIsRefusedNamingTheFileAndItsPlace) {
+    // Nothing of a .gt.json reaches an unchecked conversion (an id of -1 or 1e20, a coordinate
+    // past a float's range): each is refused with the file and the value's JSON pointer.
+    const std::string scan = (dir_ / "scans" / "far_chair.pcd").string();
+    const json good = json::parse(slurp(dir_ / "scans" / "far_chair.gt.json"));
+    ASSERT_FALSE(good.at("objects").empty());
+    const std::pair<const char*, json> cases[] = {
+        {"/objects/0/id", -1},          {"/objects/0/id", 1e20},          {"/objects/0/id", 2.5},
+        {"/objects/0/id", 4294967296.0}, {"/objects/0/position/1", 1e300}, {"/objects/0/yaw_deg", nullptr},
+        {"/objects/0/class", 7},         {"/objects/0/position", json::array({1.0, 2.0})},
+    };
+    const std::filesystem::path bad_file = dir_ / "bad.gt.json";
+    for (const auto& [pointer, value] : cases) {
+        SCOPED_TRACE(std::string(pointer) + " = " + value.dump());
+        json bad = good;
+        bad[json::json_pointer(pointer)] = value;
+        std::ofstream(bad_file) << bad.dump();
+        const test::RunResult result =
+            run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "t.json").string() + " --truth " + bad_file.string());
+        EXPECT_NE(result.status, 0);
+        EXPECT_NE(result.err.find("bad.gt.json"), std::string::npos) << result.err;
+        EXPECT_NE(result.err.find(pointer), std::string::npos) << result.err;
     }
 }
 

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <utility>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -163,14 +164,10 @@ const TruthObject& truth_of(const std::vector<TruthObject>& objects, std::uint32
 void print_truth_table(const DetectOptions& options, const json& truth, const Detector& detector, const PointCloud& scan,
                        const PreparedScan& prepared, const DetectionResult& result) {
     if (!scan.has_label()) throw IoError(options.scan, "--truth needs the scan's label field (as `vpod scan` writes it)");
-    std::map<std::uint32_t, json> objects;
-    try {
-        for (const json& object : truth.at("objects")) objects[object.at("id").get<std::uint32_t>()] = object;
-    } catch (const json::exception& error) {
-        throw IoError(options.truth, std::string("not a vpod ground truth: ") + error.what());
-    }
     // The truth is in the scan's frame, the models in the world's.
     std::vector<TruthObject> truth_objects = read_truth_objects(truth, options.truth);
+    std::map<std::uint32_t, json> objects;
+    for (std::size_t i = 0; i < truth_objects.size(); ++i) objects[truth_objects[i].label] = truth.at("objects")[i];
     move_truth_to_world(truth_objects, prepared.input_to_world);
     std::printf("%-7s %6s  %-24s %5s  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", "cluster", "points", "truth", "seen", "found",
                 "model (cut)", "score", "2-way", "dist", "xy err", "yaw err", "outcome");
@@ -268,9 +265,11 @@ std::vector<std::string> input_warnings(const DetectOptions& options, const json
             std::map<std::uint32_t, std::size_t> labelled;
             for (std::uint32_t label : scan.label) ++labelled[label];
             for (const json& object : (*truth)["objects"]) {
+                if (!object.is_object()) continue;  // read_truth_objects refuses it with its place
                 const json id = object.value("id", json()), count = object.value("points", json());
-                if (id.is_number_unsigned() && count.is_number_unsigned())
-                    same = same && labelled[id.get<std::uint32_t>()] == count.get<std::size_t>();
+                if (id.is_number_unsigned() && count.is_number_unsigned() &&
+                    std::in_range<std::uint32_t>(id.get<std::uint64_t>()))
+                    same = same && labelled[static_cast<std::uint32_t>(id.get<std::uint64_t>())] == count.get<std::uint64_t>();
             }
         }
         if (!same)

@@ -13,6 +13,7 @@
 #include "sensor_options.hpp"
 #include "vpod/batch.hpp"
 #include "vpod/eval_record.hpp"
+#include "vpod/json_reader.hpp"
 #include "vpod/roc_plot.hpp"
 
 #include "vpod/engine/database_file.hpp"
@@ -122,15 +123,24 @@ std::vector<TruthObject> read_truth_objects(const fs::path& truth_path) {
 std::vector<TruthObject> read_truth_objects(const json& truth, const fs::path& truth_path) {
     std::vector<TruthObject> objects;
     try {
-        for (const json& object : truth.at("objects")) {
-            const json& p = object.at("position");
-            const std::string type = object.at("type").get<std::string>();
-            objects.push_back({object.at("id").get<std::uint32_t>(), object.at("class").get<std::string>(),
-                               {{p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>()},
-                                object.at("yaw_deg").get<float>() * kRadPerDeg},
-                               symmetry_of(type), type == "mesh" ? mesh_type(object.at("mesh").get<std::string>()) : type});
+        const Reader root;
+        const Reader list = root.at("objects");
+        const json& items = list.array(root.get(truth, "objects"));
+        for (std::size_t i = 0; i < items.size(); ++i) {
+            const Reader r = list.at(i);
+            const json& object = items[i];
+            const Reader position = r.at("position");
+            const json& p = position.array(r.get(object, "position"));
+            const std::string type = r.at("type").value<std::string>(r.get(object, "type"));
+            objects.push_back({r.at("id").value<std::uint32_t>(r.get(object, "id")),
+                               r.at("class").value<std::string>(r.get(object, "class")),
+                               {{position.at(0).single(position.get(p, 0)), position.at(1).single(position.get(p, 1)),
+                                 position.at(2).single(position.get(p, 2))},
+                                r.at("yaw_deg").single(r.get(object, "yaw_deg")) * kRadPerDeg},
+                               symmetry_of(type),
+                               type == "mesh" ? mesh_type(r.at("mesh").value<std::string>(r.get(object, "mesh"))) : type});
         }
-    } catch (const json::exception& error) {
+    } catch (const std::invalid_argument& error) {
         throw IoError(truth_path, std::string("not a vpod ground truth: ") + error.what());
     }
     return objects;
@@ -178,7 +188,7 @@ RunConfig read_run_config(const fs::path& folder) {
     try {
         run.fingerprint = document.at("fingerprint").get<std::string>();
         const json& decision = document.at("configuration").at("decision");
-        run.rule.min_evidence = decision.at("min_evidence").get<std::uint32_t>();
+        run.rule.min_evidence = Reader{"/configuration/decision/min_evidence"}.value<std::uint32_t>(decision.at("min_evidence"));
         run.rule.min_score = decision.at("min_score").get<double>();
         run.rule.use_two_way_score = decision.at("use_two_way_score").get<bool>();
         run.rule.min_two_way_score = decision.at("min_two_way_score").get<double>();

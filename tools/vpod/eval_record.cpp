@@ -1,5 +1,7 @@
 #include "vpod/eval_record.hpp"
 
+#include "vpod/json_reader.hpp"
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -16,62 +18,6 @@ json nearest_json(const std::optional<NearestModel>& nearest) {
     return nearest ? json::array({nearest->distance, nearest->object_class}) : json(nullptr);
 }
 
-/// The reader's position, for messages: "/clusters/3/candidates/0".
-struct Reader {
-    std::string where;
-
-    [[noreturn]] void fail(const std::string& problem) const {
-        throw std::invalid_argument((where.empty() ? "/" : where) + ": " + problem);
-    }
-
-    Reader at(const std::string& key) const { return {where + "/" + key}; }
-    Reader at(std::size_t index) const { return {where + "/" + std::to_string(index)}; }
-
-    const json& get(const json& parent, const std::string& key) const {
-        if (!parent.is_object() || !parent.contains(key)) fail("missing \"" + key + "\"");
-        return parent[key];
-    }
-    const json& get(const json& parent, std::size_t index) const {
-        if (!parent.is_array() || index >= parent.size()) fail("missing element " + std::to_string(index));
-        return parent[index];
-    }
-    template <class T>
-    T value(const json& v) const {
-        // nlohmann casts a float or an out-of-range integer to an integer type unchecked (UB).
-        if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-            if (v.is_number_unsigned() && std::in_range<T>(v.get<std::uint64_t>())) return static_cast<T>(v.get<std::uint64_t>());
-            if (v.is_number_integer() && !v.is_number_unsigned() && std::in_range<T>(v.get<std::int64_t>()))
-                return static_cast<T>(v.get<std::int64_t>());
-            if (v.is_number()) fail("not a whole number in range");
-        }
-        try {
-            return v.get<T>();
-        } catch (const json::exception&) {
-            fail("wrong type (" + std::string(v.type_name()) + ")");
-        }
-    }
-    double finite(const json& v) const {
-        if (!v.is_number()) fail("not a number");
-        const double d = v.get<double>();
-        if (!std::isfinite(d)) fail("not finite");
-        return d;
-    }
-    double fraction(const json& v) const {
-        const double d = finite(v);
-        if (d < 0 || d > 1) fail("not in [0, 1]");
-        return d;
-    }
-    float distance(const json& v) const {
-        const double d = finite(v);
-        if (d < 0 || d > std::numeric_limits<float>::max()) fail("not a distance >= 0");
-        return static_cast<float>(d);
-    }
-    const json& array(const json& v) const {
-        if (!v.is_array()) fail("not an array");
-        return v;
-    }
-};
-
 std::optional<NearestModel> nearest_from(const Reader& r, const json& value) {
     if (value.is_null()) return std::nullopt;
     return NearestModel{r.at(0).distance(r.get(value, 0)), r.at(1).value<std::string>(r.get(value, 1))};
@@ -79,8 +25,8 @@ std::optional<NearestModel> nearest_from(const Reader& r, const json& value) {
 
 FloorPose pose_from(const Reader& r, const json& position, const json& yaw) {
     FloorPose pose;
-    for (std::size_t a = 0; a < 3; ++a) pose.position[static_cast<Eigen::Index>(a)] = static_cast<float>(r.at(a).finite(r.get(position, a)));
-    pose.yaw_rad = static_cast<float>(r.finite(yaw));
+    for (std::size_t a = 0; a < 3; ++a) pose.position[static_cast<Eigen::Index>(a)] = r.at(a).single(r.get(position, a));
+    pose.yaw_rad = r.single(yaw);
     return pose;
 }
 
