@@ -55,6 +55,10 @@ namespace {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
+// The system of the parameters a motion kind may move (3 to 6): sized at run time, stored in place,
+// so that an ICP update allocates nothing.
+using MotionMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+using MotionVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
 
 /// Sums over the correspondences at one transform, in double: Umeyama's moments, and for point to
 /// plane the normal equations J^T J x = -J^T r of the residuals r = n . (a - b), J = [a x n, n],
@@ -128,11 +132,11 @@ std::optional<Eigen::Matrix4d> fit_plane_motion(const Pairs& pairs, IcpMotion ki
 
     const int first = kind == IcpMotion::rigid ? 0 : 2;
     const int size = kind == IcpMotion::planar ? 3 : 6 - first;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(jtj.block(first, first, size, size));
-    const Eigen::VectorXd curvature = eigen.eigenvalues();
+    const Eigen::SelfAdjointEigenSolver<MotionMatrix> eigen(MotionMatrix(jtj.block(first, first, size, size)));
+    const MotionVector curvature = eigen.eigenvalues();
     if (eigen.info() != Eigen::Success || !(curvature.maxCoeff() > 0)) return std::nullopt;
-    const Eigen::VectorXd along = eigen.eigenvectors().transpose() * -jtr.segment(first, size);
-    Eigen::VectorXd step = Eigen::VectorXd::Zero(size);
+    const MotionVector along = eigen.eigenvectors().transpose() * -jtr.segment(first, size);
+    MotionVector step = MotionVector::Zero(size);
     for (int i = 0; i < size; ++i)
         if (curvature(i) > 1e-9 * curvature.maxCoeff()) step += eigen.eigenvectors().col(i) * (along(i) / curvature(i));
     Vector6d x = Vector6d::Zero();
