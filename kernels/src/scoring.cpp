@@ -1,5 +1,6 @@
 #include "vpod/kernels/scoring.hpp"
 
+#include "point_kd_tree.hpp"
 #include "radix_sort.hpp"
 
 #include <tbb/blocked_range.h>
@@ -234,6 +235,27 @@ MatchCount score_two_way(const Points& cluster, float radius, const Points& mode
     // The distance is the same float either way round, so the count is too: it is the one-way
     // count with the roles swapped.
     return score_one_way(RadiusGrid(model, radius, &counted), cluster);
+}
+
+float median_spacing(const Points& points) {
+    const detail::PointKdTree tree(points);
+    const std::vector<std::uint32_t>& indexed = tree.indexed();
+    if (indexed.size() < 2) return 0;
+    const std::size_t stride = (indexed.size() + kSpacingSamples - 1) / kSpacingSamples;
+    std::vector<float> nearest((indexed.size() + stride - 1) / stride);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nearest.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+        detail::SearchScratch scratch;
+        std::vector<float> squared;
+        for (std::size_t s = r.begin(); s != r.end(); ++s) {
+            // The point itself is its own nearest, at 0: the second is its nearest other point.
+            tree.nearest_squared_distances(points.col(indexed[s * stride]), 2, std::numeric_limits<float>::infinity(),
+                                           squared, scratch);
+            nearest[s] = squared.back();
+        }
+    });
+    const auto middle = nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2);
+    std::nth_element(nearest.begin(), middle, nearest.end());
+    return std::sqrt(*middle);
 }
 
 }  // namespace vpod

@@ -169,5 +169,54 @@ TEST(Scoring, SameCountsOnOneAndTwoThreads) {
     EXPECT_LT(one.matched, one.total);
 }
 
+/// A square grid of rows x rows points `step` apart in the plane z = 0.
+Points plane_grid(int rows, float step) {
+    Points grid(3, rows * rows);
+    for (int i = 0; i < rows; ++i)
+        for (int j = 0; j < rows; ++j)
+            grid.col(i * rows + j) = Eigen::Vector3f(step * static_cast<float>(i), step * static_cast<float>(j), 0.0f);
+    return grid;
+}
+
+TEST(MedianSpacing, IsTheGridStepOfAGrid) {
+    EXPECT_NEAR(median_spacing(plane_grid(20, 0.05f)), 0.05f, 1e-6f);
+    EXPECT_NEAR(median_spacing(plane_grid(20, 0.01f)), 0.01f, 1e-6f);
+    EXPECT_NEAR(median_spacing(plane_grid(100, 0.02f)), 0.02f, 1e-6f);  // a sample of its 10,000 points
+}
+
+TEST(MedianSpacing, TakesTheMedianNotTheMean) {
+    // 40 points 1 cm apart in a row and 9 stragglers a metre from anything: the median stays 1 cm.
+    Points points(3, 49);
+    for (int i = 0; i < 40; ++i) points.col(i) = Eigen::Vector3f(0.01f * static_cast<float>(i), 0, 0);
+    for (int i = 0; i < 9; ++i) points.col(40 + i) = Eigen::Vector3f(0, 0, 1.0f + static_cast<float>(i));
+    EXPECT_NEAR(median_spacing(points), 0.01f, 1e-6f);
+}
+
+TEST(MedianSpacing, SkipsNonFinitePointsAndIsZeroBelowTwo) {
+    EXPECT_EQ(median_spacing(Points(3, 0)), 0.0f);
+    EXPECT_EQ(median_spacing(columns({{1, 2, 3}})), 0.0f);
+    EXPECT_EQ(median_spacing(columns({{1, 2, 3}, {kNaN, 0, 0}})), 0.0f);
+    EXPECT_FLOAT_EQ(median_spacing(columns({{0, 0, 0}, {kNaN, 0, 0}, {0, 0.25f, 0}})), 0.25f);
+}
+
+TEST(MedianSpacing, SameOnOneAndTwoThreads) {
+    std::mt19937 random(5);
+    std::uniform_real_distribution<float> coordinate(0.0f, 1.0f);
+    Points points(3, 30000);
+    for (Eigen::Index i = 0; i < points.cols(); ++i)
+        points.col(i) = Eigen::Vector3f(coordinate(random), coordinate(random), coordinate(random));
+    float one = 0, two = 0;
+    {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+        one = median_spacing(points);
+    }
+    {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+        two = median_spacing(points);
+    }
+    EXPECT_EQ(one, two);
+    EXPECT_GT(one, 0.0f);
+}
+
 }  // namespace
 }  // namespace vpod
