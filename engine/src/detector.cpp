@@ -213,7 +213,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         },
         [&] {
             const Clock::time_point t = Clock::now();
-            world = std::make_unique<VerificationWorld>(segmented.points, cluster_points, viewpoint,
+            world = std::make_unique<VerificationWorld>(segmented.points, cluster_points, kept, viewpoint,
                                                         config_.segmentation.ground_z, config_.verification);
             result.timing.world_ms = ms_since(t);
         });

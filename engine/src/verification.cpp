@@ -62,18 +62,55 @@ struct ScanClustersAccess {
     static const auto& of(const ScanClusters& clusters) { return *clusters.impl_; }
 };
 
+namespace {
+
+/// Cluster radii are rounded up to this, so that a sparse scan's clusters share a few world grids.
+constexpr float kRadiusStep = 0.005f;
+constexpr float kMaxRadiusFactor = 3;
+
+/// The score radius of each verified cluster (VerificationConfig::score_radius_per_spacing);
+/// score_radius for the others.
+std::vector<float> cluster_score_radii(const Points& world, std::span<const Indices> clusters,
+                                       std::span<const std::uint8_t> verified, const VerificationConfig& config) {
+    std::vector<float> radii(clusters.size(), config.score_radius);
+    if (config.score_radius_per_spacing == 0) return radii;
+    tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
+        if (!verified[c]) return;
+        const float wanted = config.score_radius_per_spacing * median_spacing(select_points(world, clusters[c]));
+        if (wanted > config.score_radius)
+            radii[c] = std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep));
+    });
+    return radii;
+}
+
+}  // namespace
+
 struct VerificationWorld::Impl {
     VerificationConfig config;
     float floor_z;
     OcclusionScene occlusion;
-    RadiusGrid world_grid;
+    std::vector<float> radius_of_cluster;
+    /// One radius grid of the world per radius some cluster is scored within, ascending.
+    std::vector<std::pair<float, RadiusGrid>> world_grids;
 
-    Impl(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& view, float floor,
-         const VerificationConfig& c)
+    Impl(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
+         const Eigen::Vector3f& view, float floor, const VerificationConfig& c)
         : config(c),
           floor_z(floor),
           occlusion(world, clusters, view, c.occlusion),
-          world_grid(world, c.score_radius) {}
+          radius_of_cluster(cluster_score_radii(world, clusters, verified, c)) {
+        std::vector<float> radii = radius_of_cluster;
+        radii.push_back(c.score_radius);
+        std::sort(radii.begin(), radii.end());
+        radii.erase(std::unique(radii.begin(), radii.end()), radii.end());
+        for (const float radius : radii) world_grids.emplace_back(radius, RadiusGrid(world, radius));
+    }
+
+    const RadiusGrid& world_grid(std::size_t c) const {
+        return std::lower_bound(world_grids.begin(), world_grids.end(), radius_of_cluster.at(c),
+                                [](const auto& grid, float radius) { return grid.first < radius; })
+            ->second;
+    }
 };
 
 struct VerificationWorldAccess {
@@ -95,6 +132,8 @@ void validate_verification_config(const VerificationConfig& c) {
     if (c.alignment.turn_starts < 1 || c.alignment.turn_starts > kMaxTurnStarts)
         fail("turn_starts must be in [1, " + std::to_string(kMaxTurnStarts) + "]");
     if (!(c.score_radius > 0) || !std::isfinite(c.score_radius)) fail("score_radius must be finite and > 0");
+    if (!(c.score_radius_per_spacing >= 0) || !std::isfinite(c.score_radius_per_spacing))
+        fail("score_radius_per_spacing must be finite and >= 0");
     if (!(c.model_leaf >= 0) || !std::isfinite(c.model_leaf)) fail("model_leaf must be finite and >= 0");
     if (!(c.occlusion.cone_half_angle_deg > 0 && c.occlusion.cone_half_angle_deg <= 10))
         fail("the occlusion cone half-angle must be in (0, 10] degrees");
@@ -136,10 +175,15 @@ ScanClusters::ScanClusters(ScanClusters&&) noexcept = default;
 ScanClusters& ScanClusters::operator=(ScanClusters&&) noexcept = default;
 
 VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
-                                     const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
+                                     std::span<const std::uint8_t> verified, const Eigen::Vector3f& viewpoint,
+                                     float floor_z, const VerificationConfig& config) {
     validate_verification_config(config);
-    impl_ = std::make_unique<Impl>(world, clusters, viewpoint, floor_z, config);
+    if (verified.size() != clusters.size())
+        throw std::invalid_argument("VerificationWorld: one verified flag per cluster is needed");
+    impl_ = std::make_unique<Impl>(world, clusters, verified, viewpoint, floor_z, config);
 }
+
+float VerificationWorld::score_radius(std::size_t c) const { return impl_->radius_of_cluster.at(c); }
 
 VerificationWorld::~VerificationWorld() = default;
 VerificationWorld::VerificationWorld(VerificationWorld&&) noexcept = default;
@@ -222,8 +266,9 @@ Scores score_model(const VisibleModel& model, const VerificationWorld& world, co
                    std::size_t c) {
     const auto& w = VerificationWorldAccess::of(world);
     const auto& cluster = ScanClustersAccess::of(clusters).verified(c);
-    return {score_one_way(w.world_grid, model.points, model.visible).fraction(),
-            score_two_way(cluster.points, w.config.score_radius, model.points, model.visible).fraction(), model.visible_count};
+    return {score_one_way(w.world_grid(c), model.points, model.visible).fraction(),
+            score_two_way(cluster.points, w.radius_of_cluster.at(c), model.points, model.visible).fraction(),
+            model.visible_count};
 }
 
 Candidate align_match(const ModelDatabase& database, const Match& match, const ScanClusters& clusters, std::size_t c,

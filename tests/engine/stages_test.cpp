@@ -189,7 +189,7 @@ struct OwnModelWorld {
           clusters{cluster},
           centroids{(select_points(points, cluster).rowwise().sum() / static_cast<float>(cluster.size()))},
           scan(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint, AlignmentConfig{}),
-          world(points, clusters, model.viewpoint, 0.05f, VerificationConfig{}) {}
+          world(points, clusters, std::vector<std::uint8_t>{1}, model.viewpoint, 0.05f, VerificationConfig{}) {}
 
     Candidate verified(const ModelDatabase& db) const {
         Candidate candidate = align_match(db, {0, 0.0f}, scan, 0, AlignmentConfig{});
@@ -366,6 +366,78 @@ TEST(VerifyStages, AWallBeforeTheModelHidesItAndTheWorldKeepsTheWall) {
     EXPECT_LT(hidden.unoccluded_points * 4, seen.unoccluded_points);
 }
 
+/// Points on a square grid in the plane x = `x`, `step` apart, `rows` a side, from (y, z) = (0, 0.2).
+Points wall_grid(float x, int rows, float step) {
+    Points grid(3, rows * rows);
+    for (int i = 0; i < rows; ++i)
+        for (int j = 0; j < rows; ++j)
+            grid.col(i * rows + j) = Eigen::Vector3f(x, step * static_cast<float>(i), 0.2f + step * static_cast<float>(j));
+    return grid;
+}
+
+/// Three clusters seen from the origin: a dense one (1 cm), a sparse one (5.8 cm) and a sparse
+/// one that is not verified.
+struct SpacedClusters {
+    Points world;
+    std::vector<Indices> clusters;
+    std::vector<std::uint8_t> verified{1, 1, 0};
+
+    SpacedClusters() {
+        const Points dense = wall_grid(2, 30, 0.01f), sparse = wall_grid(3, 10, 0.058f), unverified = wall_grid(4, 10, 0.058f);
+        world.resize(3, dense.cols() + sparse.cols() + unverified.cols());
+        world << dense, sparse, unverified;
+        Indices all = all_columns(world);
+        const auto first = all.begin() + dense.cols(), second = first + sparse.cols();
+        clusters = {Indices(all.begin(), first), Indices(first, second), Indices(second, all.end())};
+    }
+
+    VerificationWorld verification(const VerificationConfig& config) const {
+        return VerificationWorld(world, clusters, verified, Eigen::Vector3f::Zero(), 0.0f, config);
+    }
+};
+
+TEST(VerifyStages, ASparseClusterIsScoredWithinARadiusThatFollowsItsSpacing) {
+    const SpacedClusters scene;
+    VerificationConfig config;
+    const VerificationWorld world = scene.verification(config);
+    EXPECT_EQ(world.score_radius(0), config.score_radius);  // 1.5 x 1 cm is under 4 cm
+    EXPECT_NEAR(world.score_radius(1), 0.09f, 1e-6f);      // 1.5 x 5.8 cm, rounded up to 5 mm
+    EXPECT_EQ(world.score_radius(2), config.score_radius);  // not verified
+
+    config.score_radius_per_spacing = 0.8f;  // 4.64 cm
+    EXPECT_NEAR(scene.verification(config).score_radius(1), 0.05f, 1e-6f);
+    config.score_radius_per_spacing = 5;  // 29 cm, capped at 3 x 4 cm
+    EXPECT_NEAR(scene.verification(config).score_radius(1), 0.12f, 1e-6f);
+    config.score_radius_per_spacing = 0;
+    EXPECT_EQ(scene.verification(config).score_radius(1), config.score_radius);
+
+    EXPECT_THROW(VerificationWorld(scene.world, scene.clusters, std::vector<std::uint8_t>{1, 1}, Eigen::Vector3f::Zero(),
+                                   0.0f, VerificationConfig{}),
+                 std::invalid_argument);
+}
+
+TEST(VerifyStages, AModelBetweenASparseClustersRowsMatchesWithinTheWiderRadius) {
+    // The model lies between the sparse cluster's rows, 4.1 cm from its nearest points: beyond
+    // the fixed 4 cm, within the cluster's 9 cm.
+    const SpacedClusters scene;
+    const std::vector<Eigen::Vector3f> centroids(3, Eigen::Vector3f::Zero());
+    const ScanClusters scan(scene.world, scene.clusters, centroids, scene.verified, Eigen::Vector3f::Zero(),
+                            AlignmentConfig{});
+    VisibleModel model;
+    model.points = wall_grid(3, 9, 0.058f).colwise() + Eigen::Vector3f(0, 0.029f, 0.029f);
+    model.visible.assign(static_cast<std::size_t>(model.points.cols()), 1);
+    model.visible_count = static_cast<std::uint32_t>(model.points.cols());
+
+    const Scores wide = score_model(model, scene.verification(VerificationConfig{}), scan, 1);
+    EXPECT_EQ(wide.score, 1.0);
+    EXPECT_GT(wide.two_way_score, 0.75);
+    VerificationConfig fixed;
+    fixed.score_radius_per_spacing = 0;
+    const Scores narrow = score_model(model, scene.verification(fixed), scan, 1);
+    EXPECT_EQ(narrow.score, 0.0);
+    EXPECT_EQ(narrow.two_way_score, 0.0);
+}
+
 TEST(VerifyStages, BadConfigsAreRefused) {
     VerificationConfig config;
     config.score_radius = 0;
@@ -375,6 +447,11 @@ TEST(VerifyStages, BadConfigsAreRefused) {
     EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
     config = {};
     config.occlusion.cone_half_angle_deg = 0;
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
+    config = {};
+    config.score_radius_per_spacing = -1;
+    EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
+    config.score_radius_per_spacing = kInfinityForTest;
     EXPECT_THROW(validate_verification_config(config), std::invalid_argument);
     EXPECT_NO_THROW(validate_verification_config(VerificationConfig{}));
 }

@@ -33,7 +33,7 @@ using test::slurp;
 const std::string kOptions =
     "--top-k 5 --min-score 0.5 --min-two-way-score 0.4 --score-radius 0.025 --max-tilt-deg 12 "
     "--max-floor-offset 0.12 --max-top-difference 0.35 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 "
-    "--cluster-tolerance 0.09 --model-leaf 0.02 --icp-normal-radius 0.06";
+    "--cluster-tolerance 0.09 --model-leaf 0.02 --icp-normal-radius 0.06 --score-radius-spacing 2";
 
 class DetectorOptionsCli : public test::ScratchDirTest {
 protected:
@@ -107,6 +107,7 @@ TEST_F(DetectorOptionsCli, EvalAndDetectGiveTheSameOutcomesForTheSameOptions) {
     const json summary = json::parse(slurp(dir_ / "eval" / "summary.json"));
     EXPECT_EQ(summary.at("configuration").at("retrieval").at("top_k"), 5);
     EXPECT_FLOAT_EQ(summary.at("configuration").at("score_radius_m").get<float>(), 0.025f);
+    EXPECT_FLOAT_EQ(summary.at("configuration").at("score_radius_per_spacing").get<float>(), 2.0f);
     EXPECT_EQ(summary.at("configuration").at("decision").at("min_evidence"), 80);
     EXPECT_FLOAT_EQ(summary.at("configuration").at("alignment").at("max_top_difference_m").get<float>(), 0.35f);
     EXPECT_FLOAT_EQ(summary.at("configuration").at("model_leaf_m").get<float>(), 0.02f);
@@ -194,7 +195,8 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
                                   "--max-top-difference -0.1", "--max-top-difference nan", "--vfh-weight 0",
                                   "--model-leaf -0.01", "--model-leaf inf",
                                   "--ranking best", "--icp-motion free", "--icp-metric plane",
-                                  "--icp-normal-radius 0", "--icp-normal-radius inf", "--icp-point-weight -1"}) {
+                                  "--icp-normal-radius 0", "--icp-normal-radius inf", "--icp-point-weight -1",
+                                  "--score-radius-spacing -1", "--score-radius-spacing nan"}) {
         const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
         EXPECT_EQ(result.status, 1) << bad;
         const std::string option = bad.substr(0, bad.find(' '));

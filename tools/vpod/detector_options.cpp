@@ -127,6 +127,11 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(kFinite & CLI::NonNegativeNumber);
     number("--score-radius", c.verification.score_radius, "A model point matches a scan point this near (m)", verify)
         ->check(kFinite & CLI::PositiveNumber);
+    number("--score-radius-spacing", c.verification.score_radius_per_spacing,
+           "A cluster's score radius grows to this many times its points' median spacing (at most 3 x --score-radius; "
+           "0: --score-radius for all)",
+           verify)
+        ->check(kFinite & CLI::NonNegativeNumber);
     number("--model-leaf", c.verification.model_leaf,
            "Occlusion and scoring see each full model on a voxel grid of this edge (m; 0: as stored)", verify)
         ->check(kFinite & CLI::NonNegativeNumber);
@@ -219,6 +224,7 @@ json detector_config_json(const DetectorConfig& c) {
              {{"cone_half_angle_deg", c.verification.occlusion.cone_half_angle_deg},
               {"min_gap_m", c.verification.occlusion.min_gap}}},
             {"score_radius_m", c.verification.score_radius},
+            {"score_radius_per_spacing", c.verification.score_radius_per_spacing},
             {"model_leaf_m", c.verification.model_leaf},
             {"decision",
              {{"min_evidence", c.decision.min_evidence},

@@ -108,6 +108,19 @@ struct VerificationConfig {
     /// raised to match (decision.hpp) office30-tune finds 44 objects with 10 false furniture
     /// instead of 41 and 10, and the held-out office30 35 with 6 instead of 30 with 10.
     float score_radius = 0.04f;
+    /// A cluster whose points lie far apart is scored within a wider radius: max(score_radius,
+    /// this x the cluster's median_spacing), rounded up to 5 mm and at most 3 x score_radius
+    /// (>= 0, finite; 0: score_radius for every cluster). A laser of 1 deg steps samples a seat
+    /// 3 m away in rows 5 cm apart, and more along a surface seen at a slant, so a dense
+    /// model's points between the rows have no scan point within 4 cm and the right model
+    /// scores low (the sparse-360 row with the default database: one-way scores 0.40-0.67 at
+    /// the right pose). A dense scan's clusters lie about 1 cm apart on the 1 cm voxel grid and
+    /// keep 4 cm. Objects found / false furniture over the robustness table's nine rows on the
+    /// tuning scenes: 1.5 272 / 93, 0 262 / 91, 1.0 263 / 91, 2.0 274 / 98; every gain on the
+    /// sparse laser's two rows (default database 6 / 5 -> 12 / 5, its own 20 / 11 -> 24 / 13);
+    /// held out (office30) 254 / 71 against 251 / 70, again only there (4 / 6 -> 6 / 6, 15 / 9 ->
+    /// 16 / 10).
+    float score_radius_per_spacing = 1.5f;
     /// Occlusion and scoring see each full model on a voxel grid of this edge (metres, >= 0; 0:
     /// the points as stored), built once per detector (verification_models). Their cost follows
     /// the model's points, and a grid finer than score_radius leaves every surface point of the
@@ -153,11 +166,15 @@ private:
 class VerificationWorld {
 public:
     /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of
-    /// the world when one of its own candidates is tested, as the paper does; `floor_z`: mapped
-    /// model points below it are dropped. Throws std::invalid_argument as OcclusionScene,
-    /// RadiusGrid and validate_verification_config do.
-    VerificationWorld(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
-                      float floor_z, const VerificationConfig& config);
+    /// the world when one of its own candidates is tested, as the paper does; `verified[c]`:
+    /// whether cluster c will have candidates (only those get a score radius of their own);
+    /// `floor_z`: mapped model points below it are dropped. Throws std::invalid_argument as
+    /// OcclusionScene, RadiusGrid and validate_verification_config do, and for a `verified` of
+    /// another size than `clusters`.
+    VerificationWorld(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
+                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config);
+    /// The radius cluster c's candidates are scored within (VerificationConfig::score_radius_per_spacing).
+    float score_radius(std::size_t c) const;
     ~VerificationWorld();
     VerificationWorld(VerificationWorld&&) noexcept;
     VerificationWorld& operator=(VerificationWorld&&) noexcept;
