@@ -52,6 +52,11 @@ endif()
 if(Python3_Interpreter_FOUND)
   add_test(NAME tools_real_scans
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_scans_test.sh $<TARGET_FILE:vpod> ${VPOD_DATA_DIR})
+  # The demo's default database (build/demo), built here when the demo has not run yet.
+  add_test(NAME tools_real_scans_default_db
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_scans_default_db_test.sh $<TARGET_FILE:vpod>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/demo)
+  set_tests_properties(tools_real_scans_default_db PROPERTIES TIMEOUT 1200)
 endif()
 
 add_test(NAME tools_default_db

@@ -19,6 +19,7 @@ if [ "${1:-}" = "--sanitize" ]; then
     LSAN_OPTIONS=suppressions="$root/tools/lsan-suppressions.txt":print_suppressions=0
   heavy_tests=(
     tools_real_scans
+    tools_real_scans_default_db
     tools_default_db
     VpodCli.SynthOfficeIsDeterministicForASeed
     VpodCli.AcquireWrites112LabelledViewsAndAManifest
