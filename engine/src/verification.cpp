@@ -76,7 +76,7 @@ std::vector<float> cluster_score_radii(const Points& world, std::span<const Indi
     if (config.score_radius_per_spacing == 0) return radii;
     tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
         if (!verified[c]) return;
-        const float wanted = config.score_radius_per_spacing * median_spacing(select_points(world, clusters[c]));
+        const float wanted = config.score_radius_per_spacing * median_spacing(world, &clusters[c]);
         if (wanted > config.score_radius)
             radii[c] = std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep));
     });

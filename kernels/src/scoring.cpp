@@ -237,8 +237,12 @@ MatchCount score_two_way(const Points& cluster, float radius, const Points& mode
     return score_one_way(RadiusGrid(model, radius, &counted), cluster);
 }
 
-float median_spacing(const Points& points) {
-    const detail::PointKdTree tree(points);
+float median_spacing(const Points& points, const Indices* subset) {
+    if (subset)
+        for (const std::uint32_t i : *subset)
+            if (i >= points.cols())
+                throw std::invalid_argument("median_spacing: index " + std::to_string(i) + " out of range");
+    const detail::PointKdTree tree(points, subset);
     const std::vector<std::uint32_t>& indexed = tree.indexed();
     if (indexed.size() < 2) return 0;
     const std::size_t stride = (indexed.size() + kSpacingSamples - 1) / kSpacingSamples;

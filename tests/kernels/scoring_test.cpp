@@ -199,6 +199,19 @@ TEST(MedianSpacing, SkipsNonFinitePointsAndIsZeroBelowTwo) {
     EXPECT_FLOAT_EQ(median_spacing(columns({{0, 0, 0}, {kNaN, 0, 0}, {0, 0.25f, 0}})), 0.25f);
 }
 
+TEST(MedianSpacing, OfASubsetIsThatOfItsPointsAlone) {
+    // A 5 cm grid with a 1 cm grid beside it: the subset of the coarse grid's columns measures 5 cm.
+    const Points coarse = plane_grid(10, 0.05f), fine = plane_grid(10, 0.01f);
+    Points both(3, coarse.cols() + fine.cols());
+    both << coarse, (fine.colwise() + Eigen::Vector3f(2, 0, 0));
+    Indices first(static_cast<std::size_t>(coarse.cols()));
+    for (std::size_t i = 0; i < first.size(); ++i) first[i] = static_cast<std::uint32_t>(i);
+    EXPECT_EQ(median_spacing(both, &first), median_spacing(coarse));
+    EXPECT_NEAR(median_spacing(both, &first), 0.05f, 1e-6f);
+    const Indices outside{0, static_cast<std::uint32_t>(both.cols())};
+    EXPECT_THROW(median_spacing(both, &outside), std::invalid_argument);
+}
+
 TEST(MedianSpacing, SameOnOneAndTwoThreads) {
     std::mt19937 random(5);
     std::uniform_real_distribution<float> coordinate(0.0f, 1.0f);

@@ -24,10 +24,10 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
-#include <utility>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vpod::cli {

@@ -79,5 +79,4 @@ struct Reader {
     }
 };
 
-
 }  // namespace vpod::cli

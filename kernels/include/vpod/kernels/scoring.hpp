@@ -47,12 +47,13 @@ private:
 /// How many points median_spacing measures at most.
 inline constexpr std::size_t kSpacingSamples = 1024;
 
-/// How far apart a cloud's points lie: the median, over its finite points (every n-th, in column
-/// order, when there are more than kSpacingSamples), of the distance to the nearest other one
-/// (0 for fewer than two). A scan's clusters show their sensor's sampling at their range: about
-/// 1 cm for a dense laser on a 1 cm voxel grid, 4-5 cm for a 1 deg laser 2-3 m away. Parallel;
-/// the same value on any thread count.
-float median_spacing(const Points& points);
+/// How far apart a cloud's points lie: the median, over its finite points (with `subset`, those
+/// columns alone; every n-th, in that order, when there are more than kSpacingSamples), of the
+/// distance to the nearest other one (0 for fewer than two). A scan's clusters show their
+/// sensor's sampling at their range: about 1 cm for a dense laser on a 1 cm voxel grid, 4-5 cm
+/// for a 1 deg laser 2-3 m away. Parallel; the same value on any thread count. Throws
+/// std::invalid_argument for a subset index out of range.
+float median_spacing(const Points& points, const Indices* subset = nullptr);
 
 /// matched of total points, with the minimum-evidence rule.
 struct MatchCount {
