@@ -60,14 +60,18 @@ std::vector<std::uint32_t> cluster_of_points(const Points& world, std::span<cons
     return owner;
 }
 
-void check_output(const Points& model, std::size_t clusters, std::uint32_t excluded, std::span<std::uint8_t> out,
-                  const char* who) {
+void check_output(const Points& model, std::size_t clusters, std::span<const std::uint32_t> excluded,
+                  std::span<std::uint8_t> out, const char* who) {
     if (out.size() != static_cast<std::size_t>(model.cols()))
         throw std::invalid_argument(std::string(who) + ": the output has " + std::to_string(out.size()) +
                                     " entries for " + std::to_string(model.cols()) + " model points");
-    if (excluded != no_cluster && excluded >= clusters)
-        throw std::invalid_argument(std::string(who) + ": excluded cluster " + std::to_string(excluded) +
-                                    " does not exist");
+    for (const std::uint32_t c : excluded)
+        if (c >= clusters)
+            throw std::invalid_argument(std::string(who) + ": excluded cluster " + std::to_string(c) + " does not exist");
+}
+
+bool is_excluded(std::span<const std::uint32_t> excluded, std::size_t cluster) {
+    return std::find(excluded.begin(), excluded.end(), cluster) != excluded.end();
 }
 
 std::uint32_t cluster_mask(std::size_t cluster) { return 1u << (1 + cluster % kMaskBits); }
@@ -187,16 +191,18 @@ std::size_t OcclusionScene::cluster_count() const noexcept { return impl_->clust
 const Eigen::Vector3f& OcclusionScene::viewpoint() const noexcept { return impl_->viewpoint; }
 const OcclusionParams& OcclusionScene::params() const noexcept { return impl_->params; }
 
-void OcclusionScene::visible(const Points& model, std::uint32_t excluded_cluster, std::span<std::uint8_t> visible_out) const {
+void OcclusionScene::visible(const Points& model, std::span<const std::uint32_t> excluded_clusters,
+                             std::span<std::uint8_t> visible_out) const {
     const Impl& s = *impl_;
-    check_output(model, s.clusters.size(), excluded_cluster, visible_out, "OcclusionScene::visible");
-    // The excluded cluster's instance bit is off; clusters sharing that bit are traced directly
-    // afterwards (only with more than 31 clusters).
-    const unsigned mask = excluded_cluster == no_cluster ? ~0u : ~cluster_mask(excluded_cluster);
+    check_output(model, s.clusters.size(), excluded_clusters, visible_out, "OcclusionScene::visible");
+    // The excluded clusters' instance bits are off; the other clusters sharing those bits are
+    // traced directly afterwards (only with more than 31 clusters).
+    unsigned mask = ~0u;
+    for (const std::uint32_t c : excluded_clusters) mask &= ~cluster_mask(c);
     std::vector<std::uint32_t> sharing;
-    if (excluded_cluster != no_cluster)
-        for (std::size_t c = excluded_cluster % kMaskBits; c < s.clusters.size(); c += kMaskBits)
-            if (c != excluded_cluster) sharing.push_back(static_cast<std::uint32_t>(c));
+    for (std::size_t c = 0; c < s.clusters.size(); ++c)
+        if ((cluster_mask(c) & mask) == 0 && !is_excluded(excluded_clusters, c))
+            sharing.push_back(static_cast<std::uint32_t>(c));
 
     const Eigen::Index n = model.cols();
     tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, kRayGrain), [&](const auto& range) {
@@ -248,18 +254,18 @@ void OcclusionScene::visible(const Points& model, std::uint32_t excluded_cluster
 }
 
 void visible_brute_force(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
-                         const OcclusionParams& params, const Points& model, std::uint32_t excluded_cluster,
-                         std::span<std::uint8_t> visible_out) {
+                         const OcclusionParams& params, const Points& model,
+                         std::span<const std::uint32_t> excluded_clusters, std::span<std::uint8_t> visible_out) {
     check_params(params, viewpoint, "visible_brute_force");
     check_world(world, "visible_brute_force");
     const std::vector<std::uint32_t> owner = cluster_of_points(world, clusters, "visible_brute_force");
-    check_output(model, clusters.size(), excluded_cluster, visible_out, "visible_brute_force");
+    check_output(model, clusters.size(), excluded_clusters, visible_out, "visible_brute_force");
     // The occluders, structure of arrays: offsets from the viewpoint and ranges.
     std::vector<float> x, y, z, range;
     for (Eigen::Index i = 0; i < world.cols(); ++i) {
         const Eigen::Vector3f d = world.col(i) - viewpoint;
-        if (!d.allFinite() || (excluded_cluster != no_cluster && owner[static_cast<std::size_t>(i)] == excluded_cluster))
-            continue;
+        const std::uint32_t c = owner[static_cast<std::size_t>(i)];
+        if (!d.allFinite() || (c != no_cluster && is_excluded(excluded_clusters, c))) continue;
         x.push_back(d.x());
         y.push_back(d.y());
         z.push_back(d.z());

@@ -88,6 +88,39 @@ TEST(OcclusionScene, ClustersSharingAMaskBitStillHide) {
     EXPECT_EQ(visible(scene, model, 7), (std::vector<std::uint8_t>{0, 0}));
 }
 
+TEST(OcclusionScene, SeveralExcludedClustersAllStopHiding) {
+    // Two walls one behind the other, each its own cluster (of 40 strips for the near one, so
+    // that excluded bits are shared), and a model point behind both: it shows only when both are
+    // left out, as a candidate of two clusters verified together leaves both.
+    const Points near_wall = wall(2.0f, 0.01f), far_wall = wall(2.5f, 0.01f);
+    Points world(3, near_wall.cols() + far_wall.cols());
+    world << near_wall, far_wall;
+    std::vector<Indices> clusters(41);
+    for (Eigen::Index i = 0; i < near_wall.cols(); ++i) {
+        const int strip = std::min(39, static_cast<int>((world(1, i) + 1.0f) / 0.05f));
+        clusters[static_cast<std::size_t>(strip)].push_back(static_cast<std::uint32_t>(i));
+    }
+    for (Eigen::Index i = near_wall.cols(); i < world.cols(); ++i) clusters[40].push_back(static_cast<std::uint32_t>(i));
+    Points model(3, 2);
+    model.col(0) = Eigen::Vector3f(3.0f, -0.725f * 1.5f, 1.6f);  // behind strip 5 and the far wall
+    model.col(1) = Eigen::Vector3f(3.0f, 0.825f * 1.5f, 1.6f);   // behind strip 36 (sharing 5's bit) and the far wall
+    const OcclusionScene scene(world, clusters, kSensor);
+    const auto seen = [&](std::vector<std::uint32_t> excluded) {
+        std::vector<std::uint8_t> out(2, 7), oracle(2, 7);
+        scene.visible(model, excluded, out);
+        visible_brute_force(world, clusters, kSensor, {}, model, excluded, oracle);
+        EXPECT_EQ(out, oracle);
+        return out;
+    };
+    EXPECT_EQ(seen({5}), (std::vector<std::uint8_t>{0, 0}));
+    EXPECT_EQ(seen({40}), (std::vector<std::uint8_t>{0, 0}));
+    EXPECT_EQ(seen({5, 40}), (std::vector<std::uint8_t>{1, 0}));
+    EXPECT_EQ(seen({40, 36}), (std::vector<std::uint8_t>{0, 1}));
+    EXPECT_EQ(seen({}), visible(scene, model, no_cluster));
+    std::vector<std::uint8_t> out(2);
+    EXPECT_THROW(scene.visible(model, std::vector<std::uint32_t>{5, 41}, out), std::invalid_argument);
+}
+
 // A generated scene: pan-tilt rays from kSensor against axis-aligned boxes.
 struct Box {
     Eigen::Vector3f min, max;

@@ -42,6 +42,11 @@ inline constexpr float max_occlusion_coordinate = 1e6f;
 /// `excluded_cluster` value that leaves every world point in.
 inline constexpr std::uint32_t no_cluster = std::numeric_limits<std::uint32_t>::max();
 
+/// `cluster` as a list of excluded clusters: itself, or none for no_cluster.
+inline std::span<const std::uint32_t> only_cluster(const std::uint32_t& cluster) {
+    return cluster == no_cluster ? std::span<const std::uint32_t>() : std::span<const std::uint32_t>(&cluster, 1);
+}
+
 /// The world of one scan as seen from its viewpoint, built once per scan (and per params).
 /// Const members are thread-safe. Move-only; no Embree type leaks out.
 class OcclusionScene {
@@ -58,12 +63,17 @@ public:
     OcclusionScene& operator=(OcclusionScene&&) noexcept;
 
     /// visible_out[i] = 1 if model column i is visible, 0 if occluded, not finite or beyond
-    /// max_occlusion_coordinate, with the points of clusters[excluded_cluster] left out
-    /// (no_cluster: none). Parallel over blocks of rays; the same answer on any thread count.
-    /// Model points in spatial order (e.g. as a voxel grid leaves them) trace about twice as
-    /// fast. Throws std::invalid_argument when
-    /// visible_out.size() != model.cols() or excluded_cluster is neither a cluster nor no_cluster.
-    void visible(const Points& model, std::uint32_t excluded_cluster, std::span<std::uint8_t> visible_out) const;
+    /// max_occlusion_coordinate, with the points of every cluster in `excluded_clusters` left out
+    /// (a candidate of two clusters verified as one object leaves both out). Parallel over
+    /// blocks of rays; the same answer on any thread count. Model points in spatial order (e.g.
+    /// as a voxel grid leaves them) trace about twice as fast. Throws std::invalid_argument when
+    /// visible_out.size() != model.cols() or an excluded cluster does not exist.
+    void visible(const Points& model, std::span<const std::uint32_t> excluded_clusters,
+                 std::span<std::uint8_t> visible_out) const;
+    /// The same with one cluster left out (no_cluster: none).
+    void visible(const Points& model, std::uint32_t excluded_cluster, std::span<std::uint8_t> visible_out) const {
+        visible(model, only_cluster(excluded_cluster), visible_out);
+    }
 
     std::size_t cluster_count() const noexcept;
     const Eigen::Vector3f& viewpoint() const noexcept;
@@ -77,7 +87,13 @@ private:
 /// The exact cone test above, O(world x model); same arguments, checks and output as
 /// OcclusionScene::visible. Parallel over model points, deterministic.
 void visible_brute_force(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
-                         const OcclusionParams& params, const Points& model, std::uint32_t excluded_cluster,
-                         std::span<std::uint8_t> visible_out);
+                         const OcclusionParams& params, const Points& model,
+                         std::span<const std::uint32_t> excluded_clusters, std::span<std::uint8_t> visible_out);
+/// The same with one cluster left out (no_cluster: none).
+inline void visible_brute_force(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
+                                const OcclusionParams& params, const Points& model, std::uint32_t excluded_cluster,
+                                std::span<std::uint8_t> visible_out) {
+    visible_brute_force(world, clusters, viewpoint, params, model, only_cluster(excluded_cluster), visible_out);
+}
 
 }  // namespace vpod
