@@ -7,9 +7,13 @@
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -29,26 +33,43 @@ std::string grid_text(const std::optional<VoxelGridParams>& grid) {
                 : "no voxel grid";
 }
 
-/// The clusters a detection reports (the prefilter's survivors, or all of them), each with its
-/// input points: a segmented point stands for every input point that went to it.
-std::vector<Detection> reported_clusters(const SegmentedScan& segmented, bool report_prefiltered) {
+/// The columns of the input scan in each of `clusters` (places in segmented.clusters), ascending:
+/// a segmented point stands for every input point that went to it.
+std::vector<Indices> input_points(const SegmentedScan& segmented, std::span<const std::uint32_t> clusters) {
     constexpr std::uint32_t kNowhere = std::numeric_limits<std::uint32_t>::max();
-    std::vector<Detection> detections;
-    std::vector<std::uint32_t> detection_of_point(static_cast<std::size_t>(segmented.points.cols()), kNowhere);
-    for (std::size_t c = 0; c < segmented.clusters.size(); ++c) {
-        const SegmentedCluster& cluster = segmented.clusters[c];
-        if (!report_prefiltered && cluster.verdict != PrefilterVerdict::Kept) continue;
-        for (std::uint32_t i : cluster.indices) detection_of_point[i] = static_cast<std::uint32_t>(detections.size());
-        Detection& detection = detections.emplace_back();
-        detection.cluster = static_cast<std::uint32_t>(c + 1);
-        detection.centroid = cluster.centroid;
-        detection.prefilter = cluster.verdict;
-    }
+    std::vector<std::uint32_t> slot_of_point(static_cast<std::size_t>(segmented.points.cols()), kNowhere);
+    for (std::size_t k = 0; k < clusters.size(); ++k)
+        for (std::uint32_t i : segmented.clusters[clusters[k]].indices) slot_of_point[i] = static_cast<std::uint32_t>(k);
+    std::vector<Indices> points(clusters.size());
     const std::vector<std::uint32_t>& destination = segmented.segmented_of_input;
     for (std::size_t i = 0; i < destination.size(); ++i)
-        if (destination[i] != kNotSegmented && detection_of_point[destination[i]] != kNowhere)
-            detections[detection_of_point[destination[i]]].points.push_back(static_cast<std::uint32_t>(i));
+        if (destination[i] != kNotSegmented && slot_of_point[destination[i]] != kNowhere)
+            points[slot_of_point[destination[i]]].push_back(static_cast<std::uint32_t>(i));
+    return points;
+}
+
+/// The clusters a detection reports (the prefilter's survivors, or all of them), each with its
+/// input points.
+std::vector<Detection> reported_clusters(const SegmentedScan& segmented, bool report_prefiltered) {
+    std::vector<std::uint32_t> reported;
+    for (std::size_t c = 0; c < segmented.clusters.size(); ++c)
+        if (report_prefiltered || segmented.clusters[c].verdict == PrefilterVerdict::Kept)
+            reported.push_back(static_cast<std::uint32_t>(c));
+    std::vector<Indices> points = input_points(segmented, reported);
+    std::vector<Detection> detections(reported.size());
+    for (std::size_t d = 0; d < reported.size(); ++d) {
+        const SegmentedCluster& cluster = segmented.clusters[reported[d]];
+        detections[d].cluster = reported[d] + 1;
+        detections[d].centroid = cluster.centroid;
+        detections[d].prefilter = cluster.verdict;
+        detections[d].points = std::move(points[d]);
+    }
     return detections;
+}
+
+/// How many of a unit's points its candidate explains (the two-way score's share of them).
+double explained_points(const Candidate& candidate, const Indices& points) {
+    return candidate.two_way_score * static_cast<double>(points.size());
 }
 
 }  // namespace
@@ -76,6 +97,10 @@ void validate_detector_config(const DetectorConfig& c) {
     prefixed("retrieval", [&] { validate_retrieval_config(c.retrieval); });
     prefixed("verification", [&] { validate_verification_config(c.verification); });
     prefixed("decision", [&] { validate_decision_rule(c.decision); });
+    if (c.merge_stacked) {
+        prefixed("merge_stacked", [&] { validate_stacking_params(c.merge_stacked->stacking); });
+        if (c.merge_stacked->top_k == 0) throw std::invalid_argument("Detector: merge_stacked.top_k must be at least 1");
+    }
     if (c.threads > kMaxDetectorThreads)
         throw std::invalid_argument("Detector: threads must be at most " + std::to_string(kMaxDetectorThreads));
     if (!c.decision.verify) throw std::invalid_argument("Detector: the decision rule must verify (decision.verify)");
@@ -155,29 +180,66 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     result.detections = reported_clusters(segmented, config_.report_prefiltered);
     result.timing.segmentation_ms = ms_since(start);
     const std::size_t n = result.detections.size();
-    if (n == 0) {
+    // Pairs may join clusters the prefilter drops alone (the unreported ones among them).
+    const std::vector<ClusterPair> stacked =
+        config_.merge_stacked ? stacked_cluster_pairs(segmented.points, segmented.clusters,
+                                                      config_.merge_stacked->stacking, config_.segmentation.prefilter)
+                              : std::vector<ClusterPair>{};
+    if (n == 0 && stacked.empty()) {
         result.timing.total_ms = ms_since(start);
         return result;
     }
-    std::vector<Indices> cluster_points(n);
+    // Verification units: the reported clusters; then the parts of stacked pairs that are not
+    // reported (no candidates, but left out of the world with their pair); then the pairs.
+    constexpr std::size_t kNoUnit = std::numeric_limits<std::size_t>::max();
+    std::vector<Indices> unit_points(n);
     std::vector<Eigen::Vector3f> centroids(n);
     std::vector<std::uint8_t> kept(n);
+    std::vector<std::size_t> unit_of_cluster(segmented.clusters.size(), kNoUnit);
     for (std::size_t s = 0; s < n; ++s) {
         const Detection& detection = result.detections[s];
-        cluster_points[s] = segmented.clusters[detection.cluster - 1].indices;
+        unit_points[s] = segmented.clusters[detection.cluster - 1].indices;
         centroids[s] = detection.centroid;
         kept[s] = detection.prefilter == PrefilterVerdict::Kept;
+        unit_of_cluster[detection.cluster - 1] = s;
     }
+    std::vector<ClusterPair> merges;  // of units
+    for (const ClusterPair& pair : stacked) {
+        const auto unit = [&](std::uint32_t c) {
+            if (unit_of_cluster[c] == kNoUnit) {
+                unit_of_cluster[c] = unit_points.size();
+                unit_points.push_back(segmented.clusters[c].indices);
+                centroids.push_back(segmented.clusters[c].centroid);
+                kept.push_back(0);
+            }
+            return static_cast<std::uint32_t>(unit_of_cluster[c]);
+        };
+        merges.push_back({unit(pair.first), unit(pair.second)});
+    }
+    const std::size_t world_clusters = unit_points.size();
+    for (const ClusterPair& pair : stacked) {
+        const SegmentedCluster& a = segmented.clusters[pair.first];
+        const SegmentedCluster& b = segmented.clusters[pair.second];
+        Indices joined;
+        std::merge(a.indices.begin(), a.indices.end(), b.indices.begin(), b.indices.end(), std::back_inserter(joined));
+        const auto size_a = static_cast<float>(a.indices.size()), size_b = static_cast<float>(b.indices.size());
+        centroids.push_back((a.centroid * size_a + b.centroid * size_b) / (size_a + size_b));
+        unit_points.push_back(std::move(joined));
+        kept.push_back(1);
+    }
+    const std::size_t units = unit_points.size();
 
     // Describe, retrieve and align, beside the occlusion world: they need none of it, and its
     // BVH is the costliest single structure of a scan.
     struct Work {
-        std::size_t detection;
+        std::size_t unit;
         Match match;
         Candidate candidate;
         VerificationTimes times;
     };
     std::vector<Work> work;
+    std::vector<std::optional<VfhHistogram>> vfh(units);
+    std::vector<std::optional<EsfHistogram>> esf(units);
     std::optional<ScanClusters> scan_clusters;
     std::unique_ptr<VerificationWorld> world;
     Clock::time_point verification_start;
@@ -185,63 +247,126 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         [&] {
             const Clock::time_point t = Clock::now();
             const FeatureRecipe& recipe = database_.config.features;
-            tbb::parallel_for(std::size_t{0}, n, [&](std::size_t s) {
-                Detection& detection = result.detections[s];
-                detection.vfh = describe_points(segmented.points, cluster_points[s], viewpoint, recipe);
-                detection.esf = describe_shape(segmented.points, cluster_points[s], recipe);
+            tbb::parallel_for(std::size_t{0}, units, [&](std::size_t u) {
+                if (u >= n && !kept[u]) return;
+                vfh[u] = describe_points(segmented.points, unit_points[u], viewpoint, recipe);
+                esf[u] = describe_shape(segmented.points, unit_points[u], recipe);
             });
             std::vector<ClusterDescriptors> queries;
-            std::vector<std::size_t> query_detection;
-            for (std::size_t s = 0; s < n; ++s)
-                if (kept[s]) {
-                    queries.push_back({result.detections[s].vfh, result.detections[s].esf});
-                    query_detection.push_back(s);
+            std::vector<std::size_t> query_unit;
+            for (std::size_t u = 0; u < units; ++u)
+                if (kept[u]) {
+                    queries.push_back({vfh[u], esf[u]});
+                    query_unit.push_back(u);
                 }
             const std::vector<std::vector<Match>> found = retrieval_->search(queries);
-            for (std::size_t q = 0; q < found.size(); ++q)
-                for (const Match& match : found[q]) work.push_back({query_detection[q], match, {}, {}});
+            for (std::size_t q = 0; q < found.size(); ++q) {
+                const bool pair = query_unit[q] >= world_clusters;
+                const std::size_t count = pair ? std::min<std::size_t>(found[q].size(), config_.merge_stacked->top_k)
+                                               : found[q].size();
+                for (std::size_t k = 0; k < count; ++k) work.push_back({query_unit[q], found[q][k], {}, {}});
+            }
             result.timing.features_ms = ms_since(t);
 
             verification_start = Clock::now();
-            scan_clusters.emplace(segmented.points, cluster_points, centroids, kept, viewpoint,
+            scan_clusters.emplace(segmented.points, unit_points, centroids, kept, viewpoint,
                                   config_.verification.alignment);
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const auto& r) {
                 for (std::size_t w = r.begin(); w != r.end(); ++w)
-                    work[w].candidate = align_match(database_, work[w].match, *scan_clusters, work[w].detection,
+                    work[w].candidate = align_match(database_, work[w].match, *scan_clusters, work[w].unit,
                                                     config_.verification.alignment, &work[w].times);
             });
         },
         [&] {
             const Clock::time_point t = Clock::now();
-            world = std::make_unique<VerificationWorld>(segmented.points, cluster_points, kept, viewpoint,
-                                                        config_.segmentation.ground_z, config_.verification);
+            world = std::make_unique<VerificationWorld>(
+                segmented.points, std::span<const Indices>(unit_points.data(), world_clusters),
+                std::span<const std::uint8_t>(kept.data(), world_clusters), merges, viewpoint,
+                config_.segmentation.ground_z, config_.verification);
             result.timing.world_ms = ms_since(t);
         });
 
     // Occlude and score every aligned candidate in parallel, each in its own slot.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t w = r.begin(); w != r.end(); ++w)
-            gather_evidence(work[w].candidate, verification_models_, *world, *scan_clusters, work[w].detection,
+            gather_evidence(work[w].candidate, verification_models_, *world, *scan_clusters, work[w].unit,
                             &work[w].times);
     });
     result.timing.verification_ms = ms_since(verification_start);
 
-    // Decide.
+    // Decide, for every unit.
+    std::vector<std::vector<Candidate>> candidates(units);
     for (Work& item : work) {
         result.timing.icp_ms += item.times.alignment_ms;
         result.timing.occlusion_ms += item.times.occlusion_ms;
         result.timing.scoring_ms += item.times.scoring_ms;
         item.candidate.verdict = judge(item.candidate, config_.decision);
-        result.detections[item.detection].candidates.push_back(item.candidate);
+        candidates[item.unit].push_back(item.candidate);
     }
-    for (Detection& detection : result.detections) {
-        const std::vector<CandidateEvidence> evidence(detection.candidates.begin(), detection.candidates.end());
-        const Decision decision = decide(evidence, config_.decision);
-        detection.best = decision.best;
-        if (decision.chosen)
+    std::vector<Decision> decisions(units);
+    for (std::size_t u = 0; u < units; ++u) {
+        const std::vector<CandidateEvidence> evidence(candidates[u].begin(), candidates[u].end());
+        decisions[u] = decide(evidence, config_.decision);
+    }
+    const auto chosen = [&](std::size_t u) -> const Candidate* {
+        return decisions[u].chosen ? &candidates[u][*decisions[u].chosen] : nullptr;
+    };
+    const auto fill = [&](Detection& detection, std::size_t u) {
+        detection.vfh = vfh[u];
+        detection.esf = esf[u];
+        detection.candidates = std::move(candidates[u]);
+        detection.best = decisions[u].best;
+        if (decisions[u].chosen)
             detection.object_class =
-                database_.classes[database_.full_models[detection.candidates[*decision.chosen].full_model].class_id];
+                database_.classes[database_.full_models[detection.candidates[*decisions[u].chosen].full_model].class_id];
+    };
+
+    // Merge: the best-ranked pairs first, each part once, a pair only where it explains more of the
+    // scan than each part's own choice does.
+    std::vector<std::size_t> order(merges.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t j, std::size_t k) {
+        const Candidate* a = chosen(world_clusters + j);
+        const Candidate* b = chosen(world_clusters + k);
+        return a && (!b || ranks_before(*a, j, *b, k, config_.decision));
+    });
+    std::vector<std::uint8_t> taken(world_clusters, 0);
+    std::vector<std::size_t> accepted;
+    for (const std::size_t j : order) {
+        const Candidate* pair = chosen(world_clusters + j);
+        if (!pair) break;
+        const ClusterPair& parts = merges[j];
+        const auto yields = [&](std::uint32_t part) {
+            const Candidate* alone = chosen(part);
+            return !alone || explained_points(*pair, unit_points[world_clusters + j]) >
+                                 explained_points(*alone, unit_points[part]);
+        };
+        if (taken[parts.first] || taken[parts.second] || !yields(parts.first) || !yields(parts.second)) continue;
+        taken[parts.first] = taken[parts.second] = 1;
+        accepted.push_back(j);
     }
+
+    std::vector<Detection> detections;
+    for (std::size_t s = 0; s < n; ++s) {
+        if (taken[s]) continue;
+        fill(result.detections[s], s);
+        detections.push_back(std::move(result.detections[s]));
+    }
+    for (const std::size_t j : accepted) {
+        const ClusterPair& pair = stacked[j];
+        const std::array<std::uint32_t, 2> parts{pair.first, pair.second};
+        std::vector<Indices> points = input_points(segmented, parts);
+        Detection& detection = detections.emplace_back();
+        detection.cluster = pair.first + 1;
+        detection.merged_clusters = {pair.second + 1};
+        detection.centroid = centroids[world_clusters + j];
+        std::merge(points[0].begin(), points[0].end(), points[1].begin(), points[1].end(),
+                   std::back_inserter(detection.points));
+        fill(detection, world_clusters + j);
+    }
+    std::sort(detections.begin(), detections.end(),
+              [](const Detection& a, const Detection& b) { return a.cluster < b.cluster; });
+    result.detections = std::move(detections);
     result.timing.total_ms = ms_since(start);
     return result;
 }

@@ -1,7 +1,11 @@
 #include "vpod/engine/segmentation.hpp"
 
+#include "vpod/kernels/footprint.hpp"
+
+#include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 
 namespace vpod {
 
@@ -50,6 +54,50 @@ SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config)
         result.clusters.push_back(std::move(cluster));
     }
     return result;
+}
+
+void validate_stacking_params(const StackingParams& params) {
+    const auto fail = [](const std::string& what) { throw std::invalid_argument("stacking: " + what); };
+    if (!(params.max_height_overlap >= 0) || !std::isfinite(params.max_height_overlap))
+        fail("max_height_overlap must be finite and >= 0");
+    if (!(params.min_share_within > 0 && params.min_share_within <= 1)) fail("min_share_within must be in (0, 1]");
+    if (!(params.footprint_margin >= 0) || !std::isfinite(params.footprint_margin))
+        fail("footprint_margin must be finite and >= 0");
+}
+
+std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<const SegmentedCluster> clusters,
+                                               const StackingParams& params, const BoxPrefilterParams& prefilter) {
+    validate_stacking_params(params);
+    std::vector<std::vector<Eigen::Vector2f>> footprints(clusters.size());
+    const auto footprint = [&](std::size_t c) -> const std::vector<Eigen::Vector2f>& {
+        if (footprints[c].empty()) footprints[c] = convex_footprint(points, &clusters[c].indices);
+        return footprints[c];
+    };
+    std::vector<ClusterPair> pairs;
+    for (std::size_t a = 0; a < clusters.size(); ++a) {
+        if (clusters[a].verdict == PrefilterVerdict::TooLarge) continue;
+        for (std::size_t b = a + 1; b < clusters.size(); ++b) {
+            if (clusters[b].verdict == PrefilterVerdict::TooLarge) continue;
+            const Eigen::AlignedBox3f& box_a = clusters[a].box;
+            const Eigen::AlignedBox3f& box_b = clusters[b].box;
+            const bool a_above = box_a.min().z() > box_b.min().z();
+            const Eigen::AlignedBox3f& upper = a_above ? box_a : box_b;
+            const Eigen::AlignedBox3f& lower = a_above ? box_b : box_a;
+            if (upper.min().z() < lower.max().z() - params.max_height_overlap) continue;
+            const Eigen::AlignedBox2f flat_a(box_a.min().head<2>(), box_a.max().head<2>());
+            const Eigen::AlignedBox2f flat_b(box_b.min().head<2>(), box_b.max().head<2>());
+            const Eigen::Vector2f grow = Eigen::Vector2f::Constant(params.footprint_margin);
+            if (!Eigen::AlignedBox2f(flat_a.min() - grow, flat_a.max() + grow).intersects(flat_b)) continue;
+            if (prefilter_box(box_a.merged(box_b), prefilter) != PrefilterVerdict::Kept) continue;
+            const bool within =
+                share_within_footprint(points, clusters[a].indices, footprint(b), params.footprint_margin) >=
+                    params.min_share_within ||
+                share_within_footprint(points, clusters[b].indices, footprint(a), params.footprint_margin) >=
+                    params.min_share_within;
+            if (within) pairs.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+        }
+    }
+    return pairs;
 }
 
 }  // namespace vpod

@@ -68,15 +68,23 @@ namespace {
 constexpr float kRadiusStep = 0.005f;
 constexpr float kMaxRadiusFactor = 3;
 
-/// The score radius of each verified cluster (VerificationConfig::score_radius_per_spacing);
-/// score_radius for the others.
+/// The score radius of each verified cluster (VerificationConfig::score_radius_per_spacing),
+/// then of each merged pair (from both clusters' points); score_radius for the others.
 std::vector<float> cluster_score_radii(const Points& world, std::span<const Indices> clusters,
-                                       std::span<const std::uint8_t> verified, const VerificationConfig& config) {
-    std::vector<float> radii(clusters.size(), config.score_radius);
+                                       std::span<const std::uint8_t> verified, std::span<const ClusterPair> merged,
+                                       const VerificationConfig& config) {
+    std::vector<float> radii(clusters.size() + merged.size(), config.score_radius);
     if (config.score_radius_per_spacing == 0) return radii;
-    tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
-        if (!verified[c]) return;
-        const float wanted = config.score_radius_per_spacing * median_spacing(world, &clusters[c]);
+    tbb::parallel_for(std::size_t{0}, radii.size(), [&](std::size_t c) {
+        if (c < clusters.size() && !verified[c]) return;
+        Indices joined;
+        if (c >= clusters.size()) {
+            const ClusterPair& pair = merged[c - clusters.size()];
+            joined = clusters[pair.first];
+            joined.insert(joined.end(), clusters[pair.second].begin(), clusters[pair.second].end());
+        }
+        const float wanted =
+            config.score_radius_per_spacing * median_spacing(world, c < clusters.size() ? &clusters[c] : &joined);
         if (wanted > config.score_radius)
             radii[c] = std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep));
     });
@@ -89,21 +97,36 @@ struct VerificationWorld::Impl {
     VerificationConfig config;
     float floor_z;
     OcclusionScene occlusion;
+    std::vector<ClusterPair> merged;
+    /// Of the clusters, then of the merged pairs.
     std::vector<float> radius_of_cluster;
     /// One radius grid of the world per radius some cluster is scored within, ascending.
     std::vector<std::pair<float, RadiusGrid>> world_grids;
 
     Impl(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
-         const Eigen::Vector3f& view, float floor, const VerificationConfig& c)
+         std::span<const ClusterPair> pairs, const Eigen::Vector3f& view, float floor, const VerificationConfig& c)
         : config(c),
           floor_z(floor),
           occlusion(world, clusters, view, c.occlusion),
-          radius_of_cluster(cluster_score_radii(world, clusters, verified, c)) {
+          merged(pairs.begin(), pairs.end()),
+          radius_of_cluster(cluster_score_radii(world, clusters, verified, pairs, c)) {
         std::vector<float> radii = radius_of_cluster;
         radii.push_back(c.score_radius);
         std::sort(radii.begin(), radii.end());
         radii.erase(std::unique(radii.begin(), radii.end()), radii.end());
         for (const float radius : radii) world_grids.emplace_back(radius, RadiusGrid(world, radius));
+    }
+
+    /// The clusters a candidate of cluster (or merged pair) c leaves out of the occluders.
+    std::array<std::uint32_t, 2> excluded(std::size_t c, std::size_t& count) const {
+        const std::size_t clusters = occlusion.cluster_count();
+        if (c < clusters) {
+            count = 1;
+            return {static_cast<std::uint32_t>(c), 0};
+        }
+        const ClusterPair& pair = merged.at(c - clusters);
+        count = 2;
+        return {pair.first, pair.second};
     }
 
     const RadiusGrid& world_grid(std::size_t c) const {
@@ -175,12 +198,15 @@ ScanClusters::ScanClusters(ScanClusters&&) noexcept = default;
 ScanClusters& ScanClusters::operator=(ScanClusters&&) noexcept = default;
 
 VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
-                                     std::span<const std::uint8_t> verified, const Eigen::Vector3f& viewpoint,
-                                     float floor_z, const VerificationConfig& config) {
+                                     std::span<const std::uint8_t> verified, std::span<const ClusterPair> merged,
+                                     const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
     validate_verification_config(config);
     if (verified.size() != clusters.size())
         throw std::invalid_argument("VerificationWorld: one verified flag per cluster is needed");
-    impl_ = std::make_unique<Impl>(world, clusters, verified, viewpoint, floor_z, config);
+    for (const ClusterPair& pair : merged)
+        if (pair.first >= clusters.size() || pair.second >= clusters.size() || pair.first == pair.second)
+            throw std::invalid_argument("VerificationWorld: a merged pair must name two different clusters");
+    impl_ = std::make_unique<Impl>(world, clusters, verified, merged, viewpoint, floor_z, config);
 }
 
 float VerificationWorld::score_radius(std::size_t c) const { return impl_->radius_of_cluster.at(c); }
@@ -257,7 +283,9 @@ VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose
     VisibleModel model;
     model.points = select_points(moved, above);
     model.visible.resize(static_cast<std::size_t>(model.points.cols()));
-    w.occlusion.visible(model.points, static_cast<std::uint32_t>(c), model.visible);
+    std::size_t excluded_count = 0;
+    const std::array<std::uint32_t, 2> excluded = w.excluded(c, excluded_count);
+    w.occlusion.visible(model.points, std::span<const std::uint32_t>(excluded.data(), excluded_count), model.visible);
     model.visible_count = static_cast<std::uint32_t>(std::count(model.visible.begin(), model.visible.end(), 1));
     return model;
 }

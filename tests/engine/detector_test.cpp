@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -72,6 +73,71 @@ TEST(Detector, FindsALoneChairWithItsPose) {
     for (std::uint32_t i : chair->points) chair_points += scene.scan.cloud.label[i] == 1;
     EXPECT_GT(chair_points, scene.scan.points_per_label.at(1) * 9 / 10);
     EXPECT_GT(result.timing.total_ms, 0.0);
+}
+
+/// A round-table database, as chair_database is built.
+const ModelDatabase& round_table_database() {
+    static const ModelDatabase database = [] {
+        scanner::SceneObject table;
+        table.source = scanner::BuiltinSource{"round_table", {}};
+        table.object_class = scanner::ObjectClass::table;
+        return test::one_object_database(table, "table", "round_table");
+    }();
+    return database;
+}
+
+TEST(Detector, ARoundTablesTopAndFootCutApartAreVerifiedAsOneTable) {
+    // The column between 0.35 and 0.65 m is taken out of the scan, as a chair in front of it
+    // would hide it: the top (with the column's last 6 cm) and the foot become two clusters.
+    scanner::SceneObject table;
+    table.source = scanner::BuiltinSource{"round_table", {}};
+    table.object_class = scanner::ObjectClass::table;
+    table.position = {2.3f, -0.4f, 0.0f};
+    const SceneScan scene = scan_scene({table});
+    Points points = scene.scan.cloud.points;
+    for (Eigen::Index i = 0; i < points.cols(); ++i)
+        if (points(2, i) > 0.35f && points(2, i) < 0.65f) points.col(i).setConstant(std::numeric_limits<float>::quiet_NaN());
+
+    DetectorConfig apart = detector_defaults(round_table_database());
+    apart.merge_stacked.reset();
+    const DetectionResult parts = Detector(round_table_database(), apart).detect(points, scene.sensor_pose);
+    ASSERT_EQ(parts.detections.size(), 2u);
+    for (const Detection& part : parts.detections) {
+        EXPECT_TRUE(part.merged_clusters.empty());
+        const auto of_table = std::count_if(part.points.begin(), part.points.end(),
+                                            [&](std::uint32_t i) { return scene.scan.cloud.label[i] == 1; });
+        EXPECT_EQ(static_cast<std::size_t>(of_table), part.points.size());
+    }
+
+    const Detector merging(round_table_database());
+    ASSERT_TRUE(merging.config().merge_stacked.has_value());
+    const DetectionResult whole = merging.detect(points, scene.sensor_pose);
+    ASSERT_EQ(whole.detections.size(), 1u);
+    const Detection& merged = whole.detections[0];
+    EXPECT_EQ(merged.cluster, parts.detections[0].cluster);
+    EXPECT_EQ(merged.merged_clusters, (std::vector<std::uint32_t>{parts.detections[1].cluster}));
+    ASSERT_TRUE(merged.object_class.has_value());
+    EXPECT_EQ(*merged.object_class, "table");
+    Indices both;
+    std::merge(parts.detections[0].points.begin(), parts.detections[0].points.end(), parts.detections[1].points.begin(),
+               parts.detections[1].points.end(), std::back_inserter(both));
+    EXPECT_EQ(merged.points, both);
+    const Candidate* best = merged.best_candidate();
+    ASSERT_NE(best, nullptr);
+    // The pair explains more of the scan than either part's own choice.
+    for (const Detection& part : parts.detections) {
+        if (!part.object_class) continue;
+        EXPECT_GT(best->two_way_score * static_cast<double>(merged.points.size()),
+                  part.best_candidate()->two_way_score * static_cast<double>(part.points.size()));
+    }
+    // The same on one thread.
+    DetectorConfig one_thread = merging.config();
+    one_thread.threads = 1;
+    const DetectionResult again = Detector(round_table_database(), one_thread).detect(points, scene.sensor_pose);
+    ASSERT_EQ(again.detections.size(), 1u);
+    EXPECT_EQ(again.detections[0].points, merged.points);
+    EXPECT_EQ(again.detections[0].best, merged.best);
+    EXPECT_EQ(again.detections[0].candidates.size(), merged.candidates.size());
 }
 
 TEST(Detector, ClustersAreSegmentScansAndPointsIndexTheInput) {

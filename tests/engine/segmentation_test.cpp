@@ -1,11 +1,14 @@
-// segment_scan: what happens to points no laser can have measured.
+// segment_scan: what happens to points no laser can have measured; stacked_cluster_pairs.
 #include "vpod/engine/segmentation.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 namespace vpod {
 namespace {
@@ -60,6 +63,89 @@ TEST(SegmentScan, NonFiniteGroundHeightIsRefused) {
     for (const float z : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
         config.ground_z = z;
         EXPECT_THROW(segment_scan(box_on_the_floor(0), config), std::invalid_argument) << z;
+    }
+}
+
+/// A round table's parts as a scan's clusters: a disc top (radius 0.45 m, z 0.70-0.74) and the
+/// foot its shadow cut off (a 4 cm column from 0.05 to 0.55 m on a 25 cm base disc), at (2, 1);
+/// a chair-sized box beside them (0.6 m away, 0-0.9 m high); and a lamp shade above the box
+/// but off its footprint. Points every 2 cm.
+struct StackedScene {
+    Points points;
+    std::vector<SegmentedCluster> clusters;
+
+    StackedScene() {
+        std::vector<std::vector<Eigen::Vector3f>> parts(4);
+        const auto disc = [&](std::size_t part, float radius, float z) {
+            for (float x = -radius; x <= radius; x += 0.02f)
+                for (float y = -radius; y <= radius; y += 0.02f)
+                    if (x * x + y * y <= radius * radius) parts[part].emplace_back(2 + x, 1 + y, z);
+        };
+        for (float z = 0.70f; z <= 0.741f; z += 0.02f) disc(0, 0.45f, z);
+        disc(1, 0.25f, 0.06f);
+        for (float z = 0.08f; z <= 0.55f; z += 0.02f)
+            for (int k = 0; k < 8; ++k) {
+                const float angle = static_cast<float>(k) * std::numbers::pi_v<float> / 4;
+                parts[1].emplace_back(2 + 0.02f * std::cos(angle), 1 + 0.02f * std::sin(angle), z);
+            }
+        for (float x = 0; x <= 0.4f; x += 0.02f)
+            for (float z = 0.05f; z <= 0.9f; z += 0.02f) parts[2].emplace_back(2.95f + x, 1.0f, z);
+        for (float x = 0; x <= 0.3f; x += 0.02f) parts[3].emplace_back(3.6f + x, 1.0f, 1.2f);
+        std::size_t total = 0;
+        for (const auto& part : parts) total += part.size();
+        points.resize(3, static_cast<Eigen::Index>(total));
+        Eigen::Index next = 0;
+        for (const auto& part : parts) {
+            SegmentedCluster& cluster = clusters.emplace_back();
+            for (const Eigen::Vector3f& p : part) {
+                points.col(next) = p;
+                cluster.indices.push_back(static_cast<std::uint32_t>(next++));
+                cluster.box.extend(p);
+            }
+        }
+        BoxPrefilterParams prefilter;
+        prefilter.max_bottom_above_floor = 0.75f;
+        for (SegmentedCluster& cluster : clusters) cluster.verdict = prefilter_box(cluster.box, prefilter);
+    }
+};
+
+TEST(StackedClusterPairs, ATablesTopAndFootArePairedAndNeighboursAreNot) {
+    StackedScene scene;
+    BoxPrefilterParams prefilter;
+    prefilter.max_bottom_above_floor = 0.75f;
+    const std::vector<ClusterPair> pairs = stacked_cluster_pairs(scene.points, scene.clusters, {}, prefilter);
+    // Not the box and the shade: the shade hangs above the box's height, but off its footprint.
+    ASSERT_EQ(pairs, (std::vector<ClusterPair>{{0, 1}}));
+
+    // Overlapping heights: side by side, not stacked.
+    scene.clusters[1].box.extend(Eigen::Vector3f(2, 1, 0.8f));
+    EXPECT_TRUE(stacked_cluster_pairs(scene.points, scene.clusters, {}, prefilter).empty());
+    // A foot mostly outside the top's footprint.
+    StackedScene moved;
+    for (const std::uint32_t i : moved.clusters[1].indices) moved.points(0, i) += 0.7f;
+    for (SegmentedCluster& cluster : moved.clusters) {
+        cluster.box = Eigen::AlignedBox3f();
+        for (const std::uint32_t i : cluster.indices) cluster.box.extend(Eigen::Vector3f(moved.points.col(i)));
+    }
+    EXPECT_TRUE(stacked_cluster_pairs(moved.points, moved.clusters, {}, prefilter).empty());
+    // A pair the prefilter would not keep together (here: wider than its largest side).
+    prefilter.max_extent = 0.8f;
+    EXPECT_TRUE(stacked_cluster_pairs(scene.points, scene.clusters, {}, prefilter).empty());
+}
+
+TEST(StackedClusterPairs, BadParamsAreRefusedNamingThem) {
+    const StackedScene scene;
+    for (const auto& [params, name] : std::vector<std::pair<StackingParams, std::string>>{
+             {{-0.01f, 0.5, 0.05f}, "max_height_overlap"},
+             {{0.05f, 0.0, 0.05f}, "min_share_within"},
+             {{0.05f, 1.5, 0.05f}, "min_share_within"},
+             {{0.05f, 0.5, std::numeric_limits<float>::quiet_NaN()}, "footprint_margin"}}) {
+        try {
+            stacked_cluster_pairs(scene.points, scene.clusters, params, {});
+            ADD_FAILURE() << name;
+        } catch (const std::invalid_argument& error) {
+            EXPECT_NE(std::string(error.what()).find(name), std::string::npos) << error.what();
+        }
     }
 }
 

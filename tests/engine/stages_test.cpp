@@ -189,7 +189,7 @@ struct OwnModelWorld {
           clusters{cluster},
           centroids{(select_points(points, cluster).rowwise().sum() / static_cast<float>(cluster.size()))},
           scan(points, clusters, centroids, std::vector<std::uint8_t>{1}, model.viewpoint, AlignmentConfig{}),
-          world(points, clusters, std::vector<std::uint8_t>{1}, model.viewpoint, 0.05f, VerificationConfig{}) {}
+          world(points, clusters, std::vector<std::uint8_t>{1}, {}, model.viewpoint, 0.05f, VerificationConfig{}) {}
 
     Candidate verified(const ModelDatabase& db) const {
         Candidate candidate = align_match(db, {0, 0.0f}, scan, 0, AlignmentConfig{});
@@ -392,7 +392,7 @@ struct SpacedClusters {
     }
 
     VerificationWorld verification(const VerificationConfig& config) const {
-        return VerificationWorld(world, clusters, verified, Eigen::Vector3f::Zero(), 0.0f, config);
+        return VerificationWorld(world, clusters, verified, {}, Eigen::Vector3f::Zero(), 0.0f, config);
     }
 };
 
@@ -411,8 +411,8 @@ TEST(VerifyStages, ASparseClusterIsScoredWithinARadiusThatFollowsItsSpacing) {
     config.score_radius_per_spacing = 0;
     EXPECT_EQ(scene.verification(config).score_radius(1), config.score_radius);
 
-    EXPECT_THROW(VerificationWorld(scene.world, scene.clusters, std::vector<std::uint8_t>{1, 1}, Eigen::Vector3f::Zero(),
-                                   0.0f, VerificationConfig{}),
+    EXPECT_THROW(VerificationWorld(scene.world, scene.clusters, std::vector<std::uint8_t>{1, 1}, {},
+                                   Eigen::Vector3f::Zero(), 0.0f, VerificationConfig{}),
                  std::invalid_argument);
 }
 

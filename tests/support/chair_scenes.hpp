@@ -24,20 +24,24 @@ inline scanner::SceneObject reference_chair() {
     return chair;
 }
 
-/// A chairs-only database (a one-class database, itself a case of the issue) from 2 of the
-/// paper's distances x 16 rotations of the reference chair, each full model with its object pose.
+/// A one-object database from 2 of the paper's distances x 16 rotations of `object`, each full
+/// model (`name`_distance_rotation) of `class_name` with its object pose.
+inline ModelDatabase one_object_database(const scanner::SceneObject& object, const std::string& class_name,
+                                         const std::string& name) {
+    scanner::AcquireConfig config;
+    config.distances_m = {1.66, 2.59};
+    const TriangleMesh mesh = scanner::object_mesh(object, name, "");
+    std::vector<ModelView> views;
+    for (const scanner::AcquiredView& view : scanner::acquire(mesh, config))
+        views.push_back({class_name, name + "_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index),
+                         view.cloud.points, view.cloud.viewpoint.origin.cast<float>(),
+                         scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
+    return build_model_database(views);
+}
+
+/// A chairs-only database (a one-class database, itself a case of the issue) of the reference chair.
 inline const ModelDatabase& chair_database() {
-    static const ModelDatabase database = [] {
-        scanner::AcquireConfig config;
-        config.distances_m = {1.66, 2.59};
-        const TriangleMesh mesh = scanner::object_mesh(reference_chair(), "reference_chair", "");
-        std::vector<ModelView> views;
-        for (const scanner::AcquiredView& view : scanner::acquire(mesh, config))
-            views.push_back({"chair", "chair_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index),
-                             view.cloud.points, view.cloud.viewpoint.origin.cast<float>(),
-                             scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
-        return build_model_database(views);
-    }();
+    static const ModelDatabase database = one_object_database(reference_chair(), "chair", "chair");
     return database;
 }
 

@@ -224,7 +224,9 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
             case ClusterOutcome::missed:
             case ClusterOutcome::true_negative: break;
         }
-        std::printf("%-7u %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", detection.cluster, detection.points.size(),
+        std::string cluster = std::to_string(detection.cluster);
+        for (const std::uint32_t other : detection.merged_clusters) cluster += "+" + std::to_string(other);
+        std::printf("%-7s %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", cluster.c_str(), detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, distance, error,
                     yaw_error, std::string(cluster_outcome_text(outcome)).c_str());
     }

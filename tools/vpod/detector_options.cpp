@@ -52,6 +52,13 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
     number("--prefilter-max-bottom", c.segmentation.prefilter.max_bottom_above_floor,
            "Clusters starting higher above the floor are dropped (m)", segment)
         ->check(kFinite & CLI::NonNegativeNumber);
+    command
+        .add_flag("--no-merge-stacked", options.no_merge_stacked,
+                  "Do not verify clusters one above the other (a table's top and foot) as one object")
+        ->group(segment);
+    number("--merge-top-k", options.merge_top_k, "Candidates a pair of stacked clusters is verified with", segment)
+        ->check(whole_number<std::uint32_t>())
+        ->check(CLI::Range(1u, 4096u));
 
     const char* retrieve = "Detector: retrieval";
     number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest entries", retrieve)
@@ -153,6 +160,8 @@ DetectorConfig detector_config(const DetectorOptions& options, const ModelDataba
         options.outlier_neighbours == 0 ? std::nullopt
                                         : std::optional<RadiusOutlierParams>({options.outlier_radius, options.outlier_neighbours});
     config.decision.use_two_way_score = !options.one_way;
+    if (options.no_merge_stacked) config.merge_stacked.reset();
+    else config.merge_stacked = MergeConfig{config.merge_stacked.value_or(MergeConfig{}).stacking, options.merge_top_k};
     try {
         validate_detector_config(config);
     } catch (const std::invalid_argument& error) {
@@ -197,6 +206,11 @@ json detector_config_json(const DetectorConfig& c) {
                 {"max_extent_m", s.prefilter.max_extent},
                 {"floor_z", s.prefilter.floor_z},
                 {"max_bottom_above_floor_m", s.prefilter.max_bottom_above_floor}}}}},
+            {"merge_stacked", c.merge_stacked ? json{{"max_height_overlap_m", c.merge_stacked->stacking.max_height_overlap},
+                                                     {"min_share_within", c.merge_stacked->stacking.min_share_within},
+                                                     {"footprint_margin_m", c.merge_stacked->stacking.footprint_margin},
+                                                     {"top_k", c.merge_stacked->top_k}}
+                                              : json(nullptr)},
             {"retrieval",
              {{"top_k", c.retrieval.top_k},
               {"ranking", ranking_name(c.retrieval.ranking)},

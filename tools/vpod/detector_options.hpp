@@ -23,6 +23,8 @@ struct DetectorOptions {
     bool one_way = false;
     float outlier_radius = 0.05f;         ///< the radius filter (segmentation.radius_outliers)
     std::uint32_t outlier_neighbours = 2;  ///< 0 turns it off
+    bool no_merge_stacked = false;         ///< DetectorConfig::merge_stacked off
+    std::uint32_t merge_top_k = MergeConfig{}.top_k;
 };
 
 /// Adds the detector's options to `command` (grouped in its help), writing into `options`.

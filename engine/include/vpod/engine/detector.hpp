@@ -7,9 +7,11 @@
 //   align      verification.hpp   centroids together, bearing matched, ICP, tilt and floor tests;
 //   occlude    verification.hpp   the full model mapped into the scan, what the scene hides removed;
 //   score      verification.hpp   one-way and two-way scores, evidence;
-//   decide     decision.hpp       which candidates are verified, and which one gives the class.
-// A stage reads only what the stages before it produced, so a new one (fragment merging, other
-// scoring) goes between two others without touching them.
+//   decide     decision.hpp       which candidates are verified, and which one gives the class;
+//   merge      segmentation.hpp   clusters one above the other, verified together as one more
+//                                 cluster beside the rest, replace their parts where they explain more.
+// A stage reads only what the stages before it produced, so a new one (other fragment remedies,
+// other scoring) goes between two others without touching them.
 
 #include "vpod/engine/decision.hpp"
 #include "vpod/engine/model_database.hpp"
@@ -29,6 +31,28 @@
 #include <vector>
 
 namespace vpod {
+
+/// The merge stage (DetectorConfig::merge_stacked). A pair replaces its parts when it has a
+/// verified candidate that explains more of the scan than each part's own choice does (its
+/// two-way score x its points; a part without a verified candidate always yields). A part goes
+/// into one merge at most, the best-ranked pair (ranks_before) first.
+///
+/// Objects found / false furniture over the robustness table's nine rows: 259 / 71 against
+/// 254 / 71 held out (office30), the two-way score's cluster TPR at 1.5 m from 45 to 49 % at
+/// the same 2.0 % FPR; 273 / 93 against 272 / 93 on the tuning scenes (cluster TPR 47 -> 50 %).
+/// Most merges join a round table's foot to a top that is found alone: the object was found
+/// already, but its foot is no longer a furniture cluster left unclassified. Requiring the pair
+/// to rank before its parts instead (score x two-way score) accepted 3 of office30-tune's 28
+/// pairs and changed nothing: a found top alone scores near 1.
+struct MergeConfig {
+    StackingParams stacking;
+    /// Candidates a pair is verified with (>= 1), the nearest of the retrieval's: its parts were
+    /// already tried with theirs. With all 12 and two ICP turns (AlignmentConfig::turn_starts)
+    /// the nine rows found 263 / 72 held out, but office_05 (4 pairs) takes 148 ms to detect
+    /// with all 12 and one turn, 147 ms with 4 and two turns, against 137 ms so (2 threads; 103
+    /// without merging; the budget is 150).
+    std::uint32_t top_k = 4;
+};
 
 struct DetectorConfig {
     /// Clustering stage (IV-B). Its voxel grid must be the database's (features.hpp): the
@@ -60,6 +84,10 @@ struct DetectorConfig {
     /// 0.7 47 / 8.) Most false furniture there is real furniture of the right class placed more
     /// than 15 cm or 20 deg off.
     DecisionRule decision;
+    /// Clusters one above the other (stacked_cluster_pairs: a round table's top and foot cut
+    /// apart by the top's shadow) are also described, retrieved, aligned and scored together, as
+    /// one more cluster, as the paper (VI) proposes (MergeConfig); nullopt: no merging.
+    std::optional<MergeConfig> merge_stacked = MergeConfig{};
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.
     bool report_prefiltered = false;
@@ -108,6 +136,10 @@ struct Detection {
     std::optional<std::size_t> best;
     /// Every candidate tried, by ascending retrieval distance.
     std::vector<Candidate> candidates;
+    /// The ids of the other clusters this detection took in (DetectorConfig::merge_stacked):
+    /// its points, centroid, descriptors and candidates are then those of all of them together,
+    /// and they are not reported on their own. Empty for a cluster alone.
+    std::vector<std::uint32_t> merged_clusters;
 
     const Candidate* best_candidate() const { return best ? &candidates[*best] : nullptr; }
 };
@@ -129,7 +161,8 @@ struct DetectionTimings {
 };
 
 struct DetectionResult {
-    std::vector<Detection> detections;  ///< one per reported cluster, ascending cluster id
+    /// One per reported cluster (or merged pair, Detection::merged_clusters), ascending cluster id.
+    std::vector<Detection> detections;
     std::size_t clusters_found = 0;     ///< before the prefilter
     std::size_t segmented_points = 0;   ///< points left after outlier, voxel and floor removal
     std::size_t far_points = 0;         ///< input points beyond kMaxCoordinate, dropped as invalid

@@ -12,6 +12,7 @@
 
 #include <limits>
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace vpod {
@@ -62,5 +63,34 @@ struct SegmentedScan {
 /// Segments a scan. Deterministic for any thread count. Throws std::invalid_argument for
 /// invalid parameters (e.g. a non-finite ground_z).
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config = {});
+
+/// Two clusters by their places in a list of clusters, first < second.
+struct ClusterPair {
+    std::uint32_t first = 0;
+    std::uint32_t second = 0;
+    friend bool operator==(const ClusterPair&, const ClusterPair&) = default;
+};
+
+/// When two clusters may be one object cut apart by what hides its middle, one above the other
+/// (the paper's VI: project them to the ground plane and merge those whose hulls overlap): a
+/// round table's top and foot, a desk's top and its legs under it.
+struct StackingParams {
+    /// The upper cluster's lowest point may lie this far below the lower's highest (metres, >= 0):
+    /// the two are apart in height, not side by side.
+    float max_height_overlap = 0.05f;
+    /// At least this share (in (0, 1]) of one cluster's points lies within the other's footprint
+    /// (convex_footprint), grown by footprint_margin metres (>= 0).
+    double min_share_within = 0.5;
+    float footprint_margin = 0.05f;
+};
+
+/// Throws std::invalid_argument naming the bad value.
+void validate_stacking_params(const StackingParams& params);
+
+/// The pairs of `clusters` (of `points`) that StackingParams allows, whose joint bounding box the
+/// prefilter keeps, and of which neither is too large alone: the candidates for one object.
+/// Ascending by first, then second. Throws as validate_stacking_params.
+std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<const SegmentedCluster> clusters,
+                                               const StackingParams& params, const BoxPrefilterParams& prefilter);
 
 }  // namespace vpod

@@ -10,6 +10,7 @@
 
 #include "vpod/engine/decision.hpp"
 #include "vpod/engine/model_database.hpp"
+#include "vpod/engine/segmentation.hpp"
 #include "vpod/kernels/icp.hpp"
 #include "vpod/kernels/occlusion.hpp"
 #include "vpod/kernels/scoring.hpp"
@@ -70,9 +71,12 @@ struct AlignmentConfig {
     /// centroids' heights differ by more than max_floor_offset, which the floor test would reject:
     /// a view of a whole chair matched to a cluster whose lower part is hidden, or the reverse.
     ///
-    /// One turn (the default) since the library holds each type's variants and twelve views are
-    /// proposed: on office30-tune 2 turns find 53 objects with 7 false furniture against 51 / 9,
-    /// but detect takes 1.1 x as long (office_05, 2 threads), past its budget. Before that
+    /// One turn (the default): over the robustness table's nine rows 2 turns find 280 objects
+    /// with 88 false furniture against 272 / 93 on the tuning scenes (3 turns 281 / 89, 4 turns
+    /// 274 / 89), but held out (office30) only 256 / 72 against 254 / 71, and the second start
+    /// costs office_05's detection 13 ms of ICP (2 threads), which merging stacked clusters
+    /// (DetectorConfig::merge_stacked) spends better. With point-to-point ICP at 20 updates
+    /// (office30-tune: 53 / 7 against 51 / 9) 2 turns took detect 1.1 x as long. Before that
     /// (library without variants, top 8), objects found / false furniture: 1 start
     /// 44 / 10; 2 turns 46 / 8; 2 turns with floor starts 47 / 8; 4 turns 48 / 10
     /// at 4 x ICP's time; 8 turns 47 / 11. Floor starts at every height instead of only past the
@@ -168,12 +172,16 @@ public:
     /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of
     /// the world when one of its own candidates is tested, as the paper does; `verified[c]`:
     /// whether cluster c will have candidates (only those get a score radius of their own);
-    /// `floor_z`: mapped model points below it are dropped. Throws std::invalid_argument as
-    /// OcclusionScene, RadiusGrid and validate_verification_config do, and for a `verified` of
-    /// another size than `clusters`.
+    /// `merged[j]`: two clusters verified together as cluster clusters.size() + j (both left out,
+    /// scored within a radius from both's points); `floor_z`: mapped model points below it are
+    /// dropped. Throws std::invalid_argument as OcclusionScene, RadiusGrid and
+    /// validate_verification_config do, for a `verified` of another size than `clusters`, and
+    /// for a pair that does not name two different clusters.
     VerificationWorld(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
-                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config);
-    /// The radius cluster c's candidates are scored within (VerificationConfig::score_radius_per_spacing).
+                      std::span<const ClusterPair> merged, const Eigen::Vector3f& viewpoint, float floor_z,
+                      const VerificationConfig& config);
+    /// The radius cluster (or merged pair) c's candidates are scored within
+    /// (VerificationConfig::score_radius_per_spacing).
     float score_radius(std::size_t c) const;
     ~VerificationWorld();
     VerificationWorld(VerificationWorld&&) noexcept;
@@ -207,7 +215,8 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, co
                           std::size_t c, const AlignmentConfig& config);
 
 /// The full model mapped into the scan, less its points below the floor height, and which of
-/// them the sensor could see (IV-D) with cluster c left out of the world.
+/// them the sensor could see (IV-D) with cluster c (both clusters of a merged pair) left out of
+/// the world.
 struct VisibleModel {
     Points points;
     std::vector<std::uint8_t> visible;
