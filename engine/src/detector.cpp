@@ -8,10 +8,8 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
-#include <iterator>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -178,13 +176,13 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     result.segmented_points = static_cast<std::size_t>(segmented.points.cols());
     result.far_points = segmented.far_points;
     result.detections = reported_clusters(segmented, config_.report_prefiltered);
-    result.timing.segmentation_ms = ms_since(start);
     const std::size_t n = result.detections.size();
     // Pairs may join clusters the prefilter drops alone (the unreported ones among them).
     const std::vector<ClusterPair> stacked =
         config_.merge_stacked ? stacked_cluster_pairs(segmented.points, segmented.clusters,
                                                       config_.merge_stacked->stacking, config_.segmentation.prefilter)
                               : std::vector<ClusterPair>{};
+    result.timing.segmentation_ms = ms_since(start);
     if (n == 0 && stacked.empty()) {
         result.timing.total_ms = ms_since(start);
         return result;
@@ -220,11 +218,9 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     for (const ClusterPair& pair : stacked) {
         const SegmentedCluster& a = segmented.clusters[pair.first];
         const SegmentedCluster& b = segmented.clusters[pair.second];
-        Indices joined;
-        std::merge(a.indices.begin(), a.indices.end(), b.indices.begin(), b.indices.end(), std::back_inserter(joined));
         const auto size_a = static_cast<float>(a.indices.size()), size_b = static_cast<float>(b.indices.size());
         centroids.push_back((a.centroid * size_a + b.centroid * size_b) / (size_a + size_b));
-        unit_points.push_back(std::move(joined));
+        unit_points.push_back(joined_indices(a.indices, b.indices));
         kept.push_back(1);
     }
     const std::size_t units = unit_points.size();
@@ -294,7 +290,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     });
     result.timing.verification_ms = ms_since(verification_start);
 
-    // Decide, for every unit.
+    // Decide every unit, the pairs as clusters of their own: merging compares their choices.
     std::vector<std::vector<Candidate>> candidates(units);
     for (Work& item : work) {
         result.timing.icp_ms += item.times.alignment_ms;
@@ -352,17 +348,17 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         fill(result.detections[s], s);
         detections.push_back(std::move(result.detections[s]));
     }
-    for (const std::size_t j : accepted) {
-        const ClusterPair& pair = stacked[j];
-        const std::array<std::uint32_t, 2> parts{pair.first, pair.second};
-        std::vector<Indices> points = input_points(segmented, parts);
+    std::vector<std::uint32_t> merged_parts;
+    for (const std::size_t j : accepted) merged_parts.insert(merged_parts.end(), {stacked[j].first, stacked[j].second});
+    const std::vector<Indices> part_points = input_points(segmented, merged_parts);
+    for (std::size_t a = 0; a < accepted.size(); ++a) {
+        const ClusterPair& pair = stacked[accepted[a]];
         Detection& detection = detections.emplace_back();
         detection.cluster = pair.first + 1;
         detection.merged_clusters = {pair.second + 1};
-        detection.centroid = centroids[world_clusters + j];
-        std::merge(points[0].begin(), points[0].end(), points[1].begin(), points[1].end(),
-                   std::back_inserter(detection.points));
-        fill(detection, world_clusters + j);
+        detection.centroid = centroids[world_clusters + accepted[a]];
+        detection.points = joined_indices(part_points[2 * a], part_points[2 * a + 1]);
+        fill(detection, world_clusters + accepted[a]);
     }
     std::sort(detections.begin(), detections.end(),
               [](const Detection& a, const Detection& b) { return a.cluster < b.cluster; });

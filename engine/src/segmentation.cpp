@@ -2,10 +2,13 @@
 
 #include "vpod/kernels/footprint.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 namespace vpod {
 
@@ -54,6 +57,13 @@ SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config)
         result.clusters.push_back(std::move(cluster));
     }
     return result;
+}
+
+Indices joined_indices(const Indices& a, const Indices& b) {
+    Indices joined;
+    joined.reserve(a.size() + b.size());
+    std::merge(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(joined));
+    return joined;
 }
 
 void validate_stacking_params(const StackingParams& params) {

@@ -80,8 +80,7 @@ std::vector<float> cluster_score_radii(const Points& world, std::span<const Indi
         Indices joined;
         if (c >= clusters.size()) {
             const ClusterPair& pair = merged[c - clusters.size()];
-            joined = clusters[pair.first];
-            joined.insert(joined.end(), clusters[pair.second].begin(), clusters[pair.second].end());
+            joined = joined_indices(clusters[pair.first], clusters[pair.second]);
         }
         const float wanted =
             config.score_radius_per_spacing * median_spacing(world, c < clusters.size() ? &clusters[c] : &joined);

@@ -1,7 +1,6 @@
 #include "vpod/kernels/footprint.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 namespace vpod {
 namespace {

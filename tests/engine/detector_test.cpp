@@ -86,32 +86,43 @@ const ModelDatabase& round_table_database() {
     return database;
 }
 
-TEST(Detector, ARoundTablesTopAndFootCutApartAreVerifiedAsOneTable) {
-    // The column between 0.35 and 0.65 m is taken out of the scan, as a chair in front of it
-    // would hide it: the top (with the column's last 6 cm) and the foot become two clusters.
-    scanner::SceneObject table;
-    table.source = scanner::BuiltinSource{"round_table", {}};
-    table.object_class = scanner::ObjectClass::table;
-    table.position = {2.3f, -0.4f, 0.0f};
-    const SceneScan scene = scan_scene({table});
-    Points points = scene.scan.cloud.points;
-    for (Eigen::Index i = 0; i < points.cols(); ++i)
-        if (points(2, i) > 0.35f && points(2, i) < 0.65f) points.col(i).setConstant(std::numeric_limits<float>::quiet_NaN());
+/// A round table whose column between 0.35 and 0.65 m is taken out of the scan, as a chair in
+/// front of it would hide it: the top (with the column's last 6 cm) and the foot become two
+/// clusters.
+struct CutRoundTable {
+    SceneScan scene;
+    Points points;
 
+    CutRoundTable() : scene(scan_scene({[] {
+                          scanner::SceneObject table;
+                          table.source = scanner::BuiltinSource{"round_table", {}};
+                          table.object_class = scanner::ObjectClass::table;
+                          table.position = {2.3f, -0.4f, 0.0f};
+                          return table;
+                      }()})),
+                      points(scene.scan.cloud.points) {
+        for (Eigen::Index i = 0; i < points.cols(); ++i)
+            if (points(2, i) > 0.35f && points(2, i) < 0.65f)
+                points.col(i).setConstant(std::numeric_limits<float>::quiet_NaN());
+    }
+};
+
+TEST(Detector, ARoundTablesTopAndFootCutApartAreVerifiedAsOneTable) {
+    const CutRoundTable table;
     DetectorConfig apart = detector_defaults(round_table_database());
     apart.merge_stacked.reset();
-    const DetectionResult parts = Detector(round_table_database(), apart).detect(points, scene.sensor_pose);
+    const DetectionResult parts = Detector(round_table_database(), apart).detect(table.points, table.scene.sensor_pose);
     ASSERT_EQ(parts.detections.size(), 2u);
     for (const Detection& part : parts.detections) {
         EXPECT_TRUE(part.merged_clusters.empty());
         const auto of_table = std::count_if(part.points.begin(), part.points.end(),
-                                            [&](std::uint32_t i) { return scene.scan.cloud.label[i] == 1; });
+                                            [&](std::uint32_t i) { return table.scene.scan.cloud.label[i] == 1; });
         EXPECT_EQ(static_cast<std::size_t>(of_table), part.points.size());
     }
 
     const Detector merging(round_table_database());
     ASSERT_TRUE(merging.config().merge_stacked.has_value());
-    const DetectionResult whole = merging.detect(points, scene.sensor_pose);
+    const DetectionResult whole = merging.detect(table.points, table.scene.sensor_pose);
     ASSERT_EQ(whole.detections.size(), 1u);
     const Detection& merged = whole.detections[0];
     EXPECT_EQ(merged.cluster, parts.detections[0].cluster);
@@ -124,20 +135,48 @@ TEST(Detector, ARoundTablesTopAndFootCutApartAreVerifiedAsOneTable) {
     EXPECT_EQ(merged.points, both);
     const Candidate* best = merged.best_candidate();
     ASSERT_NE(best, nullptr);
-    // The pair explains more of the scan than either part's own choice.
-    for (const Detection& part : parts.detections) {
-        if (!part.object_class) continue;
-        EXPECT_GT(best->two_way_score * static_cast<double>(merged.points.size()),
-                  part.best_candidate()->two_way_score * static_cast<double>(part.points.size()));
-    }
+    // The top alone is a table too, and the pair explains more of the segmented scan than it.
+    const SegmentedScan segmented = segment_scan(table.points, merging.config().segmentation);
+    const auto segmented_size = [&](std::uint32_t id) { return static_cast<double>(segmented.clusters[id - 1].indices.size()); };
+    const Detection& top = parts.detections[0];
+    ASSERT_TRUE(top.object_class.has_value());
+    EXPECT_GT(best->two_way_score * (segmented_size(top.cluster) + segmented_size(parts.detections[1].cluster)),
+              top.best_candidate()->two_way_score * segmented_size(top.cluster));
     // The same on one thread.
     DetectorConfig one_thread = merging.config();
     one_thread.threads = 1;
-    const DetectionResult again = Detector(round_table_database(), one_thread).detect(points, scene.sensor_pose);
+    const DetectionResult again = Detector(round_table_database(), one_thread).detect(table.points, table.scene.sensor_pose);
     ASSERT_EQ(again.detections.size(), 1u);
     EXPECT_EQ(again.detections[0].points, merged.points);
-    EXPECT_EQ(again.detections[0].best, merged.best);
-    EXPECT_EQ(again.detections[0].candidates.size(), merged.candidates.size());
+    EXPECT_EQ(again.detections[0].object_class, merged.object_class);
+    ASSERT_EQ(again.detections[0].best, merged.best);
+    EXPECT_EQ(again.detections[0].best_candidate()->score, best->score);
+    EXPECT_EQ(again.detections[0].best_candidate()->two_way_score, best->two_way_score);
+}
+
+TEST(Detector, APartThePrefilterDropsAloneJoinsItsPairWhetherReportedOrNot) {
+    // With clusters allowed to start at most 0.6 m up, the top (from 0.65 m) is dropped alone,
+    // but the pair stands on the floor: detect (the top unreported) and an evaluation's run
+    // (every cluster reported) merge it the same way.
+    const CutRoundTable table;
+    DetectorConfig config = detector_defaults(round_table_database());
+    config.segmentation.prefilter.max_bottom_above_floor = 0.6f;
+    const DetectionResult plain = Detector(round_table_database(), config).detect(table.points, table.scene.sensor_pose);
+    config.report_prefiltered = true;
+    const DetectionResult reported = Detector(round_table_database(), config).detect(table.points, table.scene.sensor_pose);
+    ASSERT_EQ(plain.detections.size(), 1u);
+    ASSERT_EQ(reported.detections.size(), 1u);
+    for (const DetectionResult* result : {&plain, &reported}) {
+        const Detection& merged = result->detections[0];
+        EXPECT_EQ(merged.merged_clusters.size(), 1u);
+        EXPECT_EQ(merged.prefilter, PrefilterVerdict::Kept);
+        ASSERT_TRUE(merged.object_class.has_value());
+        EXPECT_EQ(*merged.object_class, "table");
+    }
+    EXPECT_EQ(plain.detections[0].cluster, reported.detections[0].cluster);
+    EXPECT_EQ(plain.detections[0].points, reported.detections[0].points);
+    EXPECT_EQ(plain.detections[0].best, reported.detections[0].best);
+    EXPECT_EQ(plain.detections[0].candidates.size(), reported.detections[0].candidates.size());
 }
 
 TEST(Detector, ClustersAreSegmentScansAndPointsIndexTheInput) {

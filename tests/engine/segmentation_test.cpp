@@ -114,7 +114,7 @@ TEST(StackedClusterPairs, ATablesTopAndFootArePairedAndNeighboursAreNot) {
     BoxPrefilterParams prefilter;
     prefilter.max_bottom_above_floor = 0.75f;
     const std::vector<ClusterPair> pairs = stacked_cluster_pairs(scene.points, scene.clusters, {}, prefilter);
-    // Not the box and the shade: the shade hangs above the box's height, but off its footprint.
+    // Not the box and the shade: the shade hangs above the box's height, but apart from it on the floor.
     ASSERT_EQ(pairs, (std::vector<ClusterPair>{{0, 1}}));
 
     // Overlapping heights: side by side, not stacked.
@@ -128,9 +128,16 @@ TEST(StackedClusterPairs, ATablesTopAndFootArePairedAndNeighboursAreNot) {
         for (const std::uint32_t i : cluster.indices) cluster.box.extend(Eigen::Vector3f(moved.points.col(i)));
     }
     EXPECT_TRUE(stacked_cluster_pairs(moved.points, moved.clusters, {}, prefilter).empty());
-    // A pair the prefilter would not keep together (here: wider than its largest side).
+    // A pair the prefilter would not keep together: 0.9 m across, past a 0.8 m limit (the parts'
+    // own verdicts, from the scene's prefilter, still say kept: the pair's box is what is tested).
     prefilter.max_extent = 0.8f;
     EXPECT_TRUE(stacked_cluster_pairs(scene.points, scene.clusters, {}, prefilter).empty());
+    // A part too large alone is never paired.
+    StackedScene large;
+    large.clusters[0].verdict = PrefilterVerdict::TooLarge;
+    BoxPrefilterParams roomy = prefilter;
+    roomy.max_extent = 3.0f;
+    EXPECT_TRUE(stacked_cluster_pairs(large.points, large.clusters, {}, roomy).empty());
 }
 
 TEST(StackedClusterPairs, BadParamsAreRefusedNamingThem) {

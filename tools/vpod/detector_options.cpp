@@ -58,7 +58,8 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->group(segment);
     number("--merge-top-k", options.merge_top_k, "Candidates a pair of stacked clusters is verified with", segment)
         ->check(whole_number<std::uint32_t>())
-        ->check(CLI::Range(1u, 4096u));
+        ->check(CLI::Range(1u, 4096u))
+        ->excludes("--no-merge-stacked");
 
     const char* retrieve = "Detector: retrieval";
     number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest entries", retrieve)
@@ -161,7 +162,7 @@ DetectorConfig detector_config(const DetectorOptions& options, const ModelDataba
                                         : std::optional<RadiusOutlierParams>({options.outlier_radius, options.outlier_neighbours});
     config.decision.use_two_way_score = !options.one_way;
     if (options.no_merge_stacked) config.merge_stacked.reset();
-    else config.merge_stacked = MergeConfig{config.merge_stacked.value_or(MergeConfig{}).stacking, options.merge_top_k};
+    else if (config.merge_stacked) config.merge_stacked->top_k = options.merge_top_k;
     try {
         validate_detector_config(config);
     } catch (const std::invalid_argument& error) {

@@ -112,7 +112,8 @@ void validate_detector_config(const DetectorConfig& config);
 /// scans are; sensor_pose then places the camera in the world.
 enum class CloudFrame { world, camera };
 
-/// One cluster that passed the prefilter (or any cluster, with report_prefiltered).
+/// One cluster that passed the prefilter (or any cluster, with report_prefiltered), or a pair of
+/// clusters verified as one object (merged_clusters).
 struct Detection {
     /// 1 + the cluster's place in the segmentation's list (largest first), as `vpod segment`
     /// numbers them; clusters the prefilter drops take their ids too, so ids may skip.

@@ -64,7 +64,7 @@ struct SegmentedScan {
 /// invalid parameters (e.g. a non-finite ground_z).
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config = {});
 
-/// Two clusters by their places in a list of clusters, first < second.
+/// Two clusters by their places in a list of clusters.
 struct ClusterPair {
     std::uint32_t first = 0;
     std::uint32_t second = 0;
@@ -89,8 +89,11 @@ void validate_stacking_params(const StackingParams& params);
 
 /// The pairs of `clusters` (of `points`) that StackingParams allows, whose joint bounding box the
 /// prefilter keeps, and of which neither is too large alone: the candidates for one object.
-/// Ascending by first, then second. Throws as validate_stacking_params.
+/// first < second, ascending by first, then second. Throws as validate_stacking_params.
 std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<const SegmentedCluster> clusters,
                                                const StackingParams& params, const BoxPrefilterParams& prefilter);
+
+/// The indices of two ascending index lists in one ascending list: a pair's points.
+Indices joined_indices(const Indices& a, const Indices& b);
 
 }  // namespace vpod

@@ -42,11 +42,6 @@ inline constexpr float max_occlusion_coordinate = 1e6f;
 /// `excluded_cluster` value that leaves every world point in.
 inline constexpr std::uint32_t no_cluster = std::numeric_limits<std::uint32_t>::max();
 
-/// `cluster` as a list of excluded clusters: itself, or none for no_cluster.
-inline std::span<const std::uint32_t> only_cluster(const std::uint32_t& cluster) {
-    return cluster == no_cluster ? std::span<const std::uint32_t>() : std::span<const std::uint32_t>(&cluster, 1);
-}
-
 /// The world of one scan as seen from its viewpoint, built once per scan (and per params).
 /// Const members are thread-safe. Move-only; no Embree type leaks out.
 class OcclusionScene {
@@ -72,7 +67,8 @@ public:
                  std::span<std::uint8_t> visible_out) const;
     /// The same with one cluster left out (no_cluster: none).
     void visible(const Points& model, std::uint32_t excluded_cluster, std::span<std::uint8_t> visible_out) const {
-        visible(model, only_cluster(excluded_cluster), visible_out);
+        visible(model, excluded_cluster == no_cluster ? std::span<const std::uint32_t>() : std::span(&excluded_cluster, 1),
+                visible_out);
     }
 
     std::size_t cluster_count() const noexcept;
@@ -93,7 +89,9 @@ void visible_brute_force(const Points& world, std::span<const Indices> clusters,
 inline void visible_brute_force(const Points& world, std::span<const Indices> clusters, const Eigen::Vector3f& viewpoint,
                                 const OcclusionParams& params, const Points& model, std::uint32_t excluded_cluster,
                                 std::span<std::uint8_t> visible_out) {
-    visible_brute_force(world, clusters, viewpoint, params, model, only_cluster(excluded_cluster), visible_out);
+    visible_brute_force(world, clusters, viewpoint, params, model,
+                        excluded_cluster == no_cluster ? std::span<const std::uint32_t>() : std::span(&excluded_cluster, 1),
+                        visible_out);
 }
 
 }  // namespace vpod
