@@ -46,23 +46,14 @@ std::vector<Indices> input_points(const SegmentedScan& segmented, std::span<cons
     return points;
 }
 
-/// The clusters a detection reports (the prefilter's survivors, or all of them), each with its
-/// input points.
-std::vector<Detection> reported_clusters(const SegmentedScan& segmented, bool report_prefiltered) {
+/// The clusters a detection reports (places in segmented.clusters): the prefilter's survivors,
+/// or all of them.
+std::vector<std::uint32_t> reported_clusters(const SegmentedScan& segmented, bool report_prefiltered) {
     std::vector<std::uint32_t> reported;
     for (std::size_t c = 0; c < segmented.clusters.size(); ++c)
         if (report_prefiltered || segmented.clusters[c].verdict == PrefilterVerdict::Kept)
             reported.push_back(static_cast<std::uint32_t>(c));
-    std::vector<Indices> points = input_points(segmented, reported);
-    std::vector<Detection> detections(reported.size());
-    for (std::size_t d = 0; d < reported.size(); ++d) {
-        const SegmentedCluster& cluster = segmented.clusters[reported[d]];
-        detections[d].cluster = reported[d] + 1;
-        detections[d].centroid = cluster.centroid;
-        detections[d].prefilter = cluster.verdict;
-        detections[d].points = std::move(points[d]);
-    }
-    return detections;
+    return reported;
 }
 
 /// How many of a unit's points its candidate explains (the two-way score's share of them).
@@ -175,9 +166,11 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     result.clusters_found = segmented.clusters.size();
     result.segmented_points = static_cast<std::size_t>(segmented.points.cols());
     result.far_points = segmented.far_points;
-    result.detections = reported_clusters(segmented, config_.report_prefiltered);
-    const std::size_t n = result.detections.size();
-    // Pairs may join clusters the prefilter drops alone (the unreported ones among them).
+    // The clusters of the world: the reported ones, then the parts of stacked pairs that are not
+    // reported (no candidates, but left out of the world with their pair). Pairs may join clusters
+    // the prefilter drops alone.
+    std::vector<std::uint32_t> world_ids = reported_clusters(segmented, config_.report_prefiltered);
+    const std::size_t n = world_ids.size();
     const std::vector<ClusterPair> stacked =
         config_.merge_stacked ? stacked_cluster_pairs(segmented.points, segmented.clusters,
                                                       config_.merge_stacked->stacking, config_.segmentation.prefilter)
@@ -187,32 +180,37 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         result.timing.total_ms = ms_since(start);
         return result;
     }
-    // Verification units: the reported clusters; then the parts of stacked pairs that are not
-    // reported (no candidates, but left out of the world with their pair); then the pairs.
     constexpr std::size_t kNoUnit = std::numeric_limits<std::size_t>::max();
-    std::vector<Indices> unit_points(n);
-    std::vector<Eigen::Vector3f> centroids(n);
-    std::vector<std::uint8_t> kept(n);
     std::vector<std::size_t> unit_of_cluster(segmented.clusters.size(), kNoUnit);
-    for (std::size_t s = 0; s < n; ++s) {
-        const Detection& detection = result.detections[s];
-        unit_points[s] = segmented.clusters[detection.cluster - 1].indices;
-        centroids[s] = detection.centroid;
-        kept[s] = detection.prefilter == PrefilterVerdict::Kept;
-        unit_of_cluster[detection.cluster - 1] = s;
-    }
+    for (std::size_t s = 0; s < n; ++s) unit_of_cluster[world_ids[s]] = s;
     std::vector<ClusterPair> merges;  // of units
     for (const ClusterPair& pair : stacked) {
         const auto unit = [&](std::uint32_t c) {
             if (unit_of_cluster[c] == kNoUnit) {
-                unit_of_cluster[c] = unit_points.size();
-                unit_points.push_back(segmented.clusters[c].indices);
-                centroids.push_back(segmented.clusters[c].centroid);
-                kept.push_back(0);
+                unit_of_cluster[c] = world_ids.size();
+                world_ids.push_back(c);
             }
             return static_cast<std::uint32_t>(unit_of_cluster[c]);
         };
         merges.push_back({unit(pair.first), unit(pair.second)});
+    }
+    // Verification units: the world's clusters, then the pairs.
+    std::vector<Indices> world_input_points = input_points(segmented, world_ids);
+    result.detections.resize(n);
+    std::vector<Indices> unit_points;
+    std::vector<Eigen::Vector3f> centroids;
+    std::vector<std::uint8_t> kept;
+    for (std::size_t u = 0; u < world_ids.size(); ++u) {
+        const SegmentedCluster& cluster = segmented.clusters[world_ids[u]];
+        unit_points.push_back(cluster.indices);
+        centroids.push_back(cluster.centroid);
+        kept.push_back(u < n && cluster.verdict == PrefilterVerdict::Kept);
+        if (u >= n) continue;
+        Detection& detection = result.detections[u];
+        detection.cluster = world_ids[u] + 1;
+        detection.centroid = cluster.centroid;
+        detection.prefilter = cluster.verdict;
+        detection.points = std::move(world_input_points[u]);
     }
     const std::size_t world_clusters = unit_points.size();
     for (const ClusterPair& pair : stacked) {
@@ -348,17 +346,17 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         fill(result.detections[s], s);
         detections.push_back(std::move(result.detections[s]));
     }
-    std::vector<std::uint32_t> merged_parts;
-    for (const std::size_t j : accepted) merged_parts.insert(merged_parts.end(), {stacked[j].first, stacked[j].second});
-    const std::vector<Indices> part_points = input_points(segmented, merged_parts);
-    for (std::size_t a = 0; a < accepted.size(); ++a) {
-        const ClusterPair& pair = stacked[accepted[a]];
+    // A part's input points: its detection's (left out above), or those read for the world.
+    const auto part_input_points = [&](std::uint32_t unit) -> const Indices& {
+        return unit < n ? result.detections[unit].points : world_input_points[unit];
+    };
+    for (const std::size_t j : accepted) {
         Detection& detection = detections.emplace_back();
-        detection.cluster = pair.first + 1;
-        detection.merged_clusters = {pair.second + 1};
-        detection.centroid = centroids[world_clusters + accepted[a]];
-        detection.points = joined_indices(part_points[2 * a], part_points[2 * a + 1]);
-        fill(detection, world_clusters + accepted[a]);
+        detection.cluster = stacked[j].first + 1;
+        detection.merged_clusters = {stacked[j].second + 1};
+        detection.centroid = centroids[world_clusters + j];
+        detection.points = joined_indices(part_input_points(merges[j].first), part_input_points(merges[j].second));
+        fill(detection, world_clusters + j);
     }
     std::sort(detections.begin(), detections.end(),
               [](const Detection& a, const Detection& b) { return a.cluster < b.cluster; });

@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -78,10 +79,11 @@ void validate_stacking_params(const StackingParams& params) {
 std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<const SegmentedCluster> clusters,
                                                const StackingParams& params, const BoxPrefilterParams& prefilter) {
     validate_stacking_params(params);
-    std::vector<std::vector<Eigen::Vector2f>> footprints(clusters.size());
+    // Hulls only of the clusters that pass the box tests with some other.
+    std::vector<std::optional<std::vector<Eigen::Vector2f>>> footprints(clusters.size());
     const auto footprint = [&](std::size_t c) -> const std::vector<Eigen::Vector2f>& {
-        if (footprints[c].empty()) footprints[c] = convex_footprint(points, &clusters[c].indices);
-        return footprints[c];
+        if (!footprints[c]) footprints[c] = convex_footprint(points, &clusters[c].indices);
+        return *footprints[c];
     };
     std::vector<ClusterPair> pairs;
     for (std::size_t a = 0; a < clusters.size(); ++a) {
