@@ -12,6 +12,22 @@
 #include <string>
 
 namespace vpod {
+namespace {
+
+/// A cluster of `points` with its box, centroid and the prefilter's verdict.
+SegmentedCluster segmented_cluster(const Points& points, Indices indices, const BoxPrefilterParams& prefilter) {
+    SegmentedCluster cluster;
+    for (std::uint32_t i : indices) {
+        cluster.box.extend(points.col(i));
+        cluster.centroid += points.col(i);
+    }
+    cluster.centroid /= static_cast<float>(indices.size());
+    cluster.verdict = prefilter_box(cluster.box, prefilter);
+    cluster.indices = std::move(indices);
+    return cluster;
+}
+
+}  // namespace
 
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config) {
     SegmentedScan result;
@@ -46,18 +62,22 @@ SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config)
     else keep(above_ground(points, config.ground_z));
 
     result.points = std::move(points);
-    for (Indices& indices : euclidean_clusters(result.points, config.clustering)) {
-        SegmentedCluster cluster;
-        for (std::uint32_t i : indices) {
-            cluster.box.extend(result.points.col(i));
-            cluster.centroid += result.points.col(i);
-        }
-        cluster.centroid /= static_cast<float>(indices.size());
-        cluster.verdict = prefilter_box(cluster.box, config.prefilter);
-        cluster.indices = std::move(indices);
-        result.clusters.push_back(std::move(cluster));
-    }
+    for (Indices& indices : euclidean_clusters(result.points, config.clustering))
+        result.clusters.push_back(segmented_cluster(result.points, std::move(indices), config.prefilter));
     return result;
+}
+
+std::vector<SegmentedCluster> split_cluster(const Points& points, const SegmentedCluster& cluster,
+                                            const ClusteringParams& clustering, const BoxPrefilterParams& prefilter) {
+    std::vector<Indices> pieces = euclidean_clusters(select_points(points, cluster.indices), clustering);
+    if (pieces.size() < 2) return {};
+    std::vector<SegmentedCluster> kept;
+    for (Indices& piece : pieces) {
+        for (std::uint32_t& i : piece) i = cluster.indices[i];
+        SegmentedCluster made = segmented_cluster(points, std::move(piece), prefilter);
+        if (made.verdict == PrefilterVerdict::Kept) kept.push_back(std::move(made));
+    }
+    return kept;
 }
 
 Indices joined_indices(const Indices& a, const Indices& b) {

@@ -140,6 +140,55 @@ TEST(StackedClusterPairs, ATablesTopAndFootArePairedAndNeighboursAreNot) {
     EXPECT_TRUE(stacked_cluster_pairs(large.points, large.clusters, {}, roomy).empty());
 }
 
+TEST(SplitCluster, AClusterFallsIntoThePiecesATighterToleranceFinds) {
+    // Three walls of 1 cm points in one 10 cm cluster: two 7 cm apart, the third 12 cm high and
+    // 30 cm long, standing 3 cm from the second; a stray row 7 cm from the third.
+    const auto grid = [](float x0, float x1, float z0, float z1, float y) {
+        std::vector<Eigen::Vector3f> points;
+        for (float x = x0; x <= x1 + 1e-4f; x += 0.01f)
+            for (float z = z0; z <= z1 + 1e-4f; z += 0.01f) points.emplace_back(x, y, z);
+        return points;
+    };
+    std::vector<Eigen::Vector3f> all;
+    for (const auto& part : {grid(0, 0.3f, 0, 0.5f, 0), grid(0.37f, 0.67f, 0, 0.5f, 0), grid(0.7f, 1.0f, 0, 0.12f, 0),
+                             grid(1.07f, 1.07f, 0, 0.05f, 0)})
+        all.insert(all.end(), part.begin(), part.end());
+    Points points(3, static_cast<Eigen::Index>(all.size()));
+    for (std::size_t i = 0; i < all.size(); ++i) points.col(static_cast<Eigen::Index>(i)) = all[i];
+    SegmentedCluster cluster;
+    for (std::uint32_t i = 0; i < all.size(); ++i) cluster.indices.push_back(i);
+
+    ClusteringParams tighter;
+    tighter.tolerance = 0.05f;
+    tighter.min_points = 100;
+    BoxPrefilterParams prefilter;
+    const std::vector<SegmentedCluster> pieces = split_cluster(points, cluster, tighter, prefilter);
+    // The first wall, and the second with the third; the stray row is under 100 points.
+    ASSERT_EQ(pieces.size(), 2u);
+    const std::size_t first_wall = 31 * 51, second_and_third = 31 * 51 + 31 * 13;
+    EXPECT_EQ(pieces[0].indices.size() + pieces[1].indices.size(), first_wall + second_and_third);
+    EXPECT_EQ(std::max(pieces[0].indices.size(), pieces[1].indices.size()), second_and_third);
+    for (const SegmentedCluster& piece : pieces) {
+        EXPECT_TRUE(std::is_sorted(piece.indices.begin(), piece.indices.end()));
+        EXPECT_EQ(piece.verdict, PrefilterVerdict::Kept);
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+        for (const std::uint32_t i : piece.indices) {
+            sum += points.col(i);
+            EXPECT_TRUE(piece.box.contains(Eigen::Vector3f(points.col(i))));
+        }
+        EXPECT_TRUE(piece.centroid.isApprox(sum / static_cast<float>(piece.indices.size()), 1e-5f));
+    }
+    // Pieces the prefilter drops are left out: the first wall's largest side is 0.5 m, under a
+    // 0.55 m minimum.
+    prefilter.min_extent = 0.55f;
+    const std::vector<SegmentedCluster> large = split_cluster(points, cluster, tighter, prefilter);
+    ASSERT_EQ(large.size(), 1u);
+    EXPECT_EQ(large[0].indices.size(), second_and_third);
+    // A tolerance that keeps the walls together leaves one piece: no split.
+    tighter.tolerance = 0.08f;
+    EXPECT_TRUE(split_cluster(points, cluster, tighter, BoxPrefilterParams{}).empty());
+}
+
 TEST(StackedClusterPairs, BadParamsAreRefusedNamingThem) {
     const StackedScene scene;
     for (const auto& [params, name] : std::vector<std::pair<StackingParams, std::string>>{

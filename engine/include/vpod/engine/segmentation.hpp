@@ -64,6 +64,14 @@ struct SegmentedScan {
 /// invalid parameters (e.g. a non-finite ground_z).
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config = {});
 
+/// The pieces a cluster falls into when clustered again with `clustering` (a tolerance tighter
+/// than the one that made it: a chair and the table it stands against, joined where they nearly
+/// touch), those the prefilter keeps, largest first: columns of `points`, ascending. Empty when
+/// the cluster does not fall into at least two pieces of clustering.min_points. Throws as
+/// euclidean_clusters.
+std::vector<SegmentedCluster> split_cluster(const Points& points, const SegmentedCluster& cluster,
+                                            const ClusteringParams& clustering, const BoxPrefilterParams& prefilter);
+
 /// Two clusters by their places in a list of clusters.
 struct ClusterPair {
     std::uint32_t first = 0;
