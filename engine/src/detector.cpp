@@ -31,19 +31,27 @@ std::string grid_text(const std::optional<VoxelGridParams>& grid) {
                 : "no voxel grid";
 }
 
-/// The columns of the input scan in each of `clusters` (places in segmented.clusters), ascending:
-/// a segmented point stands for every input point that went to it.
-std::vector<Indices> input_points(const SegmentedScan& segmented, std::span<const std::uint32_t> clusters) {
+/// The columns of the input scan in each of `lists` (disjoint index lists into segmented.points),
+/// ascending: a segmented point stands for every input point that went to it.
+std::vector<Indices> input_points(const SegmentedScan& segmented, std::span<const Indices* const> lists) {
     constexpr std::uint32_t kNowhere = std::numeric_limits<std::uint32_t>::max();
+    std::vector<Indices> points(lists.size());
+    if (lists.empty()) return points;
     std::vector<std::uint32_t> slot_of_point(static_cast<std::size_t>(segmented.points.cols()), kNowhere);
-    for (std::size_t k = 0; k < clusters.size(); ++k)
-        for (std::uint32_t i : segmented.clusters[clusters[k]].indices) slot_of_point[i] = static_cast<std::uint32_t>(k);
-    std::vector<Indices> points(clusters.size());
+    for (std::size_t k = 0; k < lists.size(); ++k)
+        for (std::uint32_t i : *lists[k]) slot_of_point[i] = static_cast<std::uint32_t>(k);
     const std::vector<std::uint32_t>& destination = segmented.segmented_of_input;
     for (std::size_t i = 0; i < destination.size(); ++i)
         if (destination[i] != kNotSegmented && slot_of_point[destination[i]] != kNowhere)
             points[slot_of_point[destination[i]]].push_back(static_cast<std::uint32_t>(i));
     return points;
+}
+
+/// input_points of clusters by their places in segmented.clusters.
+std::vector<Indices> input_points(const SegmentedScan& segmented, std::span<const std::uint32_t> clusters) {
+    std::vector<const Indices*> lists;
+    for (const std::uint32_t c : clusters) lists.push_back(&segmented.clusters[c].indices);
+    return input_points(segmented, lists);
 }
 
 /// The clusters a detection reports (places in segmented.clusters): the prefilter's survivors,
@@ -86,6 +94,13 @@ void validate_detector_config(const DetectorConfig& c) {
     prefixed("retrieval", [&] { validate_retrieval_config(c.retrieval); });
     prefixed("verification", [&] { validate_verification_config(c.verification); });
     prefixed("decision", [&] { validate_decision_rule(c.decision); });
+    if (c.split_unclassified) {
+        const float tolerance = c.split_unclassified->tolerance;
+        if (!(tolerance > 0 && tolerance < c.segmentation.clustering.tolerance))
+            throw std::invalid_argument(
+                "Detector: split_unclassified.tolerance must be > 0 and below the segmentation's cluster tolerance");
+        if (c.split_unclassified->top_k == 0) throw std::invalid_argument("Detector: split_unclassified.top_k must be at least 1");
+    }
     if (c.merge_stacked) {
         prefixed("merge_stacked", [&] { validate_stacking_params(c.merge_stacked->stacking); });
         if (c.merge_stacked->top_k == 0) throw std::invalid_argument("Detector: merge_stacked.top_k must be at least 1");
@@ -175,26 +190,42 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         config_.merge_stacked ? stacked_cluster_pairs(segmented.points, segmented.clusters,
                                                       config_.merge_stacked->stacking, config_.segmentation.prefilter)
                               : std::vector<ClusterPair>{};
+    // The pieces each cluster falls into (by its place in segmented.clusters), of those the
+    // prefilter keeps and, when asked, of those too large: verified only if the cluster is not.
+    std::vector<std::vector<SegmentedCluster>> pieces_of(segmented.clusters.size());
+    if (config_.split_unclassified) {
+        ClusteringParams tighter = config_.segmentation.clustering;
+        tighter.tolerance = config_.split_unclassified->tolerance;
+        tbb::parallel_for(std::size_t{0}, pieces_of.size(), [&](std::size_t c) {
+            const SegmentedCluster& cluster = segmented.clusters[c];
+            if (cluster.verdict == PrefilterVerdict::Kept ||
+                (cluster.verdict == PrefilterVerdict::TooLarge && config_.split_unclassified->too_large))
+                pieces_of[c] = split_cluster(segmented.points, cluster, tighter, config_.segmentation.prefilter);
+        });
+    }
     result.timing.segmentation_ms = ms_since(start);
-    if (n == 0 && stacked.empty()) {
+    if (n == 0 && stacked.empty() &&
+        std::all_of(pieces_of.begin(), pieces_of.end(), [](const auto& pieces) { return pieces.empty(); })) {
         result.timing.total_ms = ms_since(start);
         return result;
     }
     constexpr std::size_t kNoUnit = std::numeric_limits<std::size_t>::max();
     std::vector<std::size_t> unit_of_cluster(segmented.clusters.size(), kNoUnit);
     for (std::size_t s = 0; s < n; ++s) unit_of_cluster[world_ids[s]] = s;
+    const auto unit = [&](std::uint32_t c) {
+        if (unit_of_cluster[c] == kNoUnit) {
+            unit_of_cluster[c] = world_ids.size();
+            world_ids.push_back(c);
+        }
+        return static_cast<std::uint32_t>(unit_of_cluster[c]);
+    };
     std::vector<ClusterPair> merges;  // of units
-    for (const ClusterPair& pair : stacked) {
-        const auto unit = [&](std::uint32_t c) {
-            if (unit_of_cluster[c] == kNoUnit) {
-                unit_of_cluster[c] = world_ids.size();
-                world_ids.push_back(c);
-            }
-            return static_cast<std::uint32_t>(unit_of_cluster[c]);
-        };
-        merges.push_back({unit(pair.first), unit(pair.second)});
-    }
-    // Verification units: the world's clusters, then the pairs.
+    for (const ClusterPair& pair : stacked) merges.push_back({unit(pair.first), unit(pair.second)});
+    for (std::uint32_t c = 0; c < pieces_of.size(); ++c)
+        if (!pieces_of[c].empty()) unit(c);
+    // Verification units: the world's clusters (the reported ones, then unreported parts of pairs
+    // and clusters cut into pieces), then the pairs, then the pieces, each group of clusters (a
+    // pair, a piece's cluster) left out of the world for its unit.
     std::vector<Indices> world_input_points = input_points(segmented, world_ids);
     result.detections.resize(n);
     std::vector<Indices> unit_points;
@@ -213,106 +244,124 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         detection.points = std::move(world_input_points[u]);
     }
     const std::size_t world_clusters = unit_points.size();
-    for (const ClusterPair& pair : stacked) {
-        const SegmentedCluster& a = segmented.clusters[pair.first];
-        const SegmentedCluster& b = segmented.clusters[pair.second];
+    std::vector<ClusterGroup> groups;
+    for (const ClusterPair& pair : merges) {
+        const SegmentedCluster& a = segmented.clusters[world_ids[pair.first]];
+        const SegmentedCluster& b = segmented.clusters[world_ids[pair.second]];
         const auto size_a = static_cast<float>(a.indices.size()), size_b = static_cast<float>(b.indices.size());
         centroids.push_back((a.centroid * size_a + b.centroid * size_b) / (size_a + size_b));
         unit_points.push_back(joined_indices(a.indices, b.indices));
         kept.push_back(1);
+        groups.push_back({pair.first, pair.second});
     }
+    const std::size_t first_piece = unit_points.size();
+    std::vector<std::uint32_t> parent_of_piece;  // units, by piece
+    for (std::uint32_t c = 0; c < pieces_of.size(); ++c)
+        for (SegmentedCluster& piece : pieces_of[c]) {
+            centroids.push_back(piece.centroid);
+            unit_points.push_back(std::move(piece.indices));
+            kept.push_back(0);
+            groups.push_back({static_cast<std::uint32_t>(unit_of_cluster[c])});
+            parent_of_piece.push_back(static_cast<std::uint32_t>(unit_of_cluster[c]));
+        }
     const std::size_t units = unit_points.size();
 
-    // Describe, retrieve and align, beside the occlusion world: they need none of it, and its
-    // BVH is the costliest single structure of a scan.
+    // Describe the units `describe` flags, retrieve and align those `verify` flags (some of them):
+    // their candidates, in the order found.
     struct Work {
         std::size_t unit;
         Match match;
         Candidate candidate;
         VerificationTimes times;
     };
-    std::vector<Work> work;
     std::vector<std::optional<VfhHistogram>> vfh(units);
     std::vector<std::optional<EsfHistogram>> esf(units);
+    const auto align_units = [&](const std::vector<std::uint8_t>& describe, const std::vector<std::uint8_t>& verify,
+                                 std::optional<ScanClusters>& targets, Clock::time_point& retrieved) {
+        const Clock::time_point t = Clock::now();
+        const FeatureRecipe& recipe = database_.config.features;
+        tbb::parallel_for(std::size_t{0}, units, [&](std::size_t u) {
+            if (!describe[u]) return;
+            vfh[u] = describe_points(segmented.points, unit_points[u], viewpoint, recipe);
+            esf[u] = describe_shape(segmented.points, unit_points[u], recipe);
+        });
+        std::vector<ClusterDescriptors> queries;
+        std::vector<std::size_t> query_unit;
+        for (std::size_t u = 0; u < units; ++u)
+            if (verify[u]) {
+                queries.push_back({vfh[u], esf[u]});
+                query_unit.push_back(u);
+            }
+        const std::vector<std::vector<Match>> found = retrieval_->search(queries);
+        std::vector<Work> work;
+        for (std::size_t q = 0; q < found.size(); ++q) {
+            const std::size_t u = query_unit[q];
+            const std::size_t top_k = u < world_clusters ? found[q].size()
+                                      : u < first_piece  ? config_.merge_stacked->top_k
+                                                         : config_.split_unclassified->top_k;
+            const std::size_t count = std::min<std::size_t>(found[q].size(), top_k);
+            for (std::size_t k = 0; k < count; ++k) work.push_back({query_unit[q], found[q][k], {}, {}});
+        }
+        result.timing.features_ms += ms_since(t);
+
+        retrieved = Clock::now();
+        targets.emplace(segmented.points, unit_points, centroids, verify, viewpoint, config_.verification.alignment);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const auto& r) {
+            for (std::size_t w = r.begin(); w != r.end(); ++w)
+                work[w].candidate = align_match(database_, work[w].match, *targets, work[w].unit,
+                                                config_.verification.alignment, &work[w].times);
+        });
+        return work;
+    };
+    // Occlude, score and judge every aligned candidate in parallel, each in its own slot; then
+    // decide each of their units.
+    std::vector<std::vector<Candidate>> candidates(units);
+    std::vector<Decision> decisions(units);
+    const auto verify_units = [&](std::vector<Work>& work, const VerificationWorld& world, const ScanClusters& targets) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t w = r.begin(); w != r.end(); ++w)
+                gather_evidence(work[w].candidate, verification_models_, world, targets, work[w].unit, &work[w].times);
+        });
+        std::vector<std::uint8_t> decided(units, 0);
+        for (Work& item : work) {
+            result.timing.icp_ms += item.times.alignment_ms;
+            result.timing.occlusion_ms += item.times.occlusion_ms;
+            result.timing.scoring_ms += item.times.scoring_ms;
+            item.candidate.verdict = judge(item.candidate, config_.decision);
+            candidates[item.unit].push_back(item.candidate);
+            decided[item.unit] = 1;
+        }
+        for (std::size_t u = 0; u < units; ++u)
+            if (decided[u]) {
+                const std::vector<CandidateEvidence> evidence(candidates[u].begin(), candidates[u].end());
+                decisions[u] = decide(evidence, config_.decision);
+            }
+    };
+
+    // The first round (the reported clusters and the pairs) beside the occlusion world: they need
+    // none of it, and its BVH is the costliest single structure of a scan.
+    std::vector<Work> work;
     std::optional<ScanClusters> scan_clusters;
     std::unique_ptr<VerificationWorld> world;
     Clock::time_point verification_start;
     tbb::parallel_invoke(
         [&] {
-            const Clock::time_point t = Clock::now();
-            const FeatureRecipe& recipe = database_.config.features;
-            tbb::parallel_for(std::size_t{0}, units, [&](std::size_t u) {
-                if (u >= n && !kept[u]) return;
-                vfh[u] = describe_points(segmented.points, unit_points[u], viewpoint, recipe);
-                esf[u] = describe_shape(segmented.points, unit_points[u], recipe);
-            });
-            std::vector<ClusterDescriptors> queries;
-            std::vector<std::size_t> query_unit;
-            for (std::size_t u = 0; u < units; ++u)
-                if (kept[u]) {
-                    queries.push_back({vfh[u], esf[u]});
-                    query_unit.push_back(u);
-                }
-            const std::vector<std::vector<Match>> found = retrieval_->search(queries);
-            for (std::size_t q = 0; q < found.size(); ++q) {
-                const bool pair = query_unit[q] >= world_clusters;
-                const std::size_t count = pair ? std::min<std::size_t>(found[q].size(), config_.merge_stacked->top_k)
-                                               : found[q].size();
-                for (std::size_t k = 0; k < count; ++k) work.push_back({query_unit[q], found[q][k], {}, {}});
-            }
-            result.timing.features_ms = ms_since(t);
-
-            verification_start = Clock::now();
-            scan_clusters.emplace(segmented.points, unit_points, centroids, kept, viewpoint,
-                                  config_.verification.alignment);
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const auto& r) {
-                for (std::size_t w = r.begin(); w != r.end(); ++w)
-                    work[w].candidate = align_match(database_, work[w].match, *scan_clusters, work[w].unit,
-                                                    config_.verification.alignment, &work[w].times);
-            });
+            // Every reported cluster is described, the prefilter's drops too (report_prefiltered).
+            std::vector<std::uint8_t> described = kept;
+            std::fill(described.begin(), described.begin() + static_cast<std::ptrdiff_t>(n), 1);
+            work = align_units(described, kept, scan_clusters, verification_start);
         },
         [&] {
             const Clock::time_point t = Clock::now();
             world = std::make_unique<VerificationWorld>(
                 segmented.points, std::span<const Indices>(unit_points.data(), world_clusters),
-                std::span<const std::uint8_t>(kept.data(), world_clusters), merges, viewpoint,
+                std::span<const std::uint8_t>(kept.data(), world_clusters), groups, viewpoint,
                 config_.segmentation.ground_z, config_.verification);
             result.timing.world_ms = ms_since(t);
         });
-
-    // Occlude and score every aligned candidate in parallel, each in its own slot.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t w = r.begin(); w != r.end(); ++w)
-            gather_evidence(work[w].candidate, verification_models_, *world, *scan_clusters, work[w].unit,
-                            &work[w].times);
-    });
-    result.timing.verification_ms = ms_since(verification_start);
-
-    // Decide every unit, the pairs as clusters of their own: merging compares their choices.
-    std::vector<std::vector<Candidate>> candidates(units);
-    for (Work& item : work) {
-        result.timing.icp_ms += item.times.alignment_ms;
-        result.timing.occlusion_ms += item.times.occlusion_ms;
-        result.timing.scoring_ms += item.times.scoring_ms;
-        item.candidate.verdict = judge(item.candidate, config_.decision);
-        candidates[item.unit].push_back(item.candidate);
-    }
-    std::vector<Decision> decisions(units);
-    for (std::size_t u = 0; u < units; ++u) {
-        const std::vector<CandidateEvidence> evidence(candidates[u].begin(), candidates[u].end());
-        decisions[u] = decide(evidence, config_.decision);
-    }
+    verify_units(work, *world, *scan_clusters);
     const auto chosen = [&](std::size_t u) -> const Candidate* {
         return decisions[u].chosen ? &candidates[u][*decisions[u].chosen] : nullptr;
-    };
-    const auto fill = [&](Detection& detection, std::size_t u) {
-        detection.vfh = vfh[u];
-        detection.esf = esf[u];
-        detection.candidates = std::move(candidates[u]);
-        detection.best = decisions[u].best;
-        if (decisions[u].chosen)
-            detection.object_class =
-                database_.classes[database_.full_models[detection.candidates[*decisions[u].chosen].full_model].class_id];
     };
 
     // Merge: the best-ranked pairs first, each part once, a pair only where it explains more of the
@@ -340,15 +389,42 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         accepted.push_back(j);
     }
 
+    // Split: the pieces of the clusters still without a class, in a second round.
+    std::vector<std::uint8_t> second_round(units, 0);
+    for (std::size_t p = 0; p < parent_of_piece.size(); ++p) {
+        const std::uint32_t parent = parent_of_piece[p];
+        second_round[first_piece + p] = !taken[parent] && !chosen(parent);
+    }
+    std::vector<std::uint8_t> split(world_clusters, 0);  // clusters whose pieces are reported instead
+    if (std::find(second_round.begin(), second_round.end(), 1) != second_round.end()) {
+        const Clock::time_point t = Clock::now();
+        std::optional<ScanClusters> piece_clusters;
+        Clock::time_point retrieved;
+        std::vector<Work> piece_work = align_units(second_round, second_round, piece_clusters, retrieved);
+        verify_units(piece_work, *world, *piece_clusters);
+        for (std::size_t p = 0; p < parent_of_piece.size(); ++p)
+            if (chosen(first_piece + p)) split[parent_of_piece[p]] = 1;
+        result.timing.split_ms = ms_since(t);
+    }
+    result.timing.verification_ms = ms_since(verification_start);
+
+    const auto fill = [&](Detection& detection, std::size_t u) {
+        detection.vfh = vfh[u];
+        detection.esf = esf[u];
+        detection.candidates = std::move(candidates[u]);
+        detection.best = decisions[u].best;
+        if (decisions[u].chosen)
+            detection.object_class =
+                database_.classes[database_.full_models[detection.candidates[*decisions[u].chosen].full_model].class_id];
+    };
     std::vector<Detection> detections;
     for (std::size_t s = 0; s < n; ++s) {
-        if (taken[s]) continue;
         fill(result.detections[s], s);
-        detections.push_back(std::move(result.detections[s]));
+        if (!taken[s] && !split[s]) detections.push_back(std::move(result.detections[s]));
     }
-    // A part's input points: its detection's (left out above), or those read for the world.
-    const auto part_input_points = [&](std::uint32_t unit) -> const Indices& {
-        return unit < n ? result.detections[unit].points : world_input_points[unit];
+    // A part's input points: its detection's (kept aside above), or those read for the world.
+    const auto part_input_points = [&](std::uint32_t part) -> const Indices& {
+        return part < n ? result.detections[part].points : world_input_points[part];
     };
     for (const std::size_t j : accepted) {
         Detection& detection = detections.emplace_back();
@@ -358,8 +434,28 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         detection.points = joined_indices(part_input_points(merges[j].first), part_input_points(merges[j].second));
         fill(detection, world_clusters + j);
     }
+    // A split cluster's pieces take ids after the segmentation's clusters, in the order cut.
+    std::vector<const Indices*> reported_pieces;
+    std::vector<std::size_t> reported_piece_number;
+    for (std::size_t p = 0; p < parent_of_piece.size(); ++p)
+        if (split[parent_of_piece[p]]) {
+            reported_pieces.push_back(&unit_points[first_piece + p]);
+            reported_piece_number.push_back(p);
+        }
+    std::vector<Indices> piece_input_points = input_points(segmented, reported_pieces);
+    for (std::size_t k = 0; k < reported_pieces.size(); ++k) {
+        const std::size_t p = reported_piece_number[k];
+        Detection& detection = detections.emplace_back();
+        detection.cluster = static_cast<std::uint32_t>(segmented.clusters.size() + 1 + p);
+        detection.split_from = world_ids[parent_of_piece[p]] + 1;
+        detection.centroid = centroids[first_piece + p];
+        detection.points = std::move(piece_input_points[k]);
+        fill(detection, first_piece + p);
+    }
     std::sort(detections.begin(), detections.end(),
               [](const Detection& a, const Detection& b) { return a.cluster < b.cluster; });
+    for (std::size_t s = 0; s < n; ++s)
+        if (taken[s] || split[s]) result.replaced.push_back(std::move(result.detections[s]));
     result.detections = std::move(detections);
     result.timing.total_ms = ms_since(start);
     return result;

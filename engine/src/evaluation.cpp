@@ -177,12 +177,24 @@ ScanRecord make_scan_record(const Detector& detector, const DetectionResult& res
         record.clusters.push_back(std::move(cluster));
     }
 
+    // The plain clustering: the clusters the detector reports as segmented, and those its stages replaced.
+    std::vector<ClusterTruth> segmented_truths;
+    for (std::size_t d = 0; d < result.detections.size(); ++d)
+        if (result.detections[d].merged_clusters.empty() && !result.detections[d].split_from)
+            segmented_truths.push_back(record.clusters[d].truth);
+    for (const Detection& detection : result.replaced) {
+        segmented_truths.push_back(cluster_truth(detection.points, labels, objects));
+        for (std::uint32_t i : detection.points) in_a_cluster.insert(labels[i]);
+    }
+    const auto owns = [](const ClusterTruth& truth, const TruthObject& object) {
+        return truth.furniture_class && truth.object == object.label;
+    };
     for (const TruthObject& object : objects) {
         if (!is_furniture_class(object.object_class)) continue;
-        TruthFurniture furniture{object, in_a_cluster.contains(object.label), false};
-        for (const ClusterRecord& cluster : record.clusters)
-            furniture.own_cluster =
-                furniture.own_cluster || (cluster.truth.furniture_class && cluster.truth.object == object.label);
+        TruthFurniture furniture{object, in_a_cluster.contains(object.label), false, false};
+        for (const ClusterRecord& cluster : record.clusters) furniture.own_cluster = furniture.own_cluster || owns(cluster.truth, object);
+        for (const ClusterTruth& truth : segmented_truths)
+            furniture.own_segmented_cluster = furniture.own_segmented_cluster || owns(truth, object);
         record.furniture.push_back(std::move(furniture));
     }
     std::sort(record.furniture.begin(), record.furniture.end(),
@@ -350,6 +362,7 @@ void RocAccumulator::add(const ScanRecord& scan) {
         ++counts_.furniture_total;
         counts_.furniture_seen += furniture.seen;
         counts_.furniture_with_own_cluster += furniture.own_cluster;
+        counts_.furniture_with_own_segmented_cluster += furniture.own_segmented_cluster;
     }
     for (const Method m : kObjectLevelMethods) {
         const std::optional<std::vector<ObjectDetection>> detections =
@@ -384,6 +397,7 @@ EvaluationSummary RocAccumulator::summary() const {
         return total == 0 ? 0.0 : static_cast<double>(count) / static_cast<double>(total);
     };
     summary.max_possible_tpr = rate(summary.furniture_with_own_cluster, summary.furniture_seen);
+    summary.max_possible_tpr_segmented = rate(summary.furniture_with_own_segmented_cluster, summary.furniture_seen);
     for (std::size_t m = 0; m < kMethods; ++m) {
         std::vector<Change> changes = changes_[m];
         std::sort(changes.begin(), changes.end(), [](const Change& a, const Change& b) { return a.threshold < b.threshold; });

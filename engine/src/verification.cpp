@@ -69,23 +69,31 @@ constexpr float kRadiusStep = 0.005f;
 constexpr float kMaxRadiusFactor = 3;
 
 /// The score radius of each verified cluster (VerificationConfig::score_radius_per_spacing),
-/// then of each merged pair (from both clusters' points); score_radius for the others.
+/// then of each group (from all its clusters' points; one verified cluster's is its own);
+/// score_radius for the others.
 std::vector<float> cluster_score_radii(const Points& world, std::span<const Indices> clusters,
-                                       std::span<const std::uint8_t> verified, std::span<const ClusterPair> merged,
+                                       std::span<const std::uint8_t> verified, std::span<const ClusterGroup> groups,
                                        const VerificationConfig& config) {
-    std::vector<float> radii(clusters.size() + merged.size(), config.score_radius);
+    std::vector<float> radii(clusters.size() + groups.size(), config.score_radius);
     if (config.score_radius_per_spacing == 0) return radii;
-    tbb::parallel_for(std::size_t{0}, radii.size(), [&](std::size_t c) {
-        if (c < clusters.size() && !verified[c]) return;
-        Indices joined;
-        if (c >= clusters.size()) {
-            const ClusterPair& pair = merged[c - clusters.size()];
-            joined = joined_indices(clusters[pair.first], clusters[pair.second]);
+    const auto radius_of = [&](const Indices& points) {
+        const float wanted = config.score_radius_per_spacing * median_spacing(world, &points);
+        return wanted > config.score_radius
+                   ? std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep))
+                   : config.score_radius;
+    };
+    tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
+        if (verified[c]) radii[c] = radius_of(clusters[c]);
+    });
+    tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t j) {
+        const ClusterGroup& group = groups[j];
+        if (group.size() == 1 && verified[group.front()]) {
+            radii[clusters.size() + j] = radii[group.front()];
+            return;
         }
-        const float wanted =
-            config.score_radius_per_spacing * median_spacing(world, c < clusters.size() ? &clusters[c] : &joined);
-        if (wanted > config.score_radius)
-            radii[c] = std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep));
+        Indices joined;
+        for (const std::uint32_t c : group) joined = joined_indices(joined, clusters[c]);
+        radii[clusters.size() + j] = radius_of(joined);
     });
     return radii;
 }
@@ -96,19 +104,20 @@ struct VerificationWorld::Impl {
     VerificationConfig config;
     float floor_z;
     OcclusionScene occlusion;
-    std::vector<ClusterPair> merged;
-    /// Of the clusters, then of the merged pairs.
+    std::vector<ClusterGroup> groups;
+    /// Of the clusters, then of the groups.
     std::vector<float> radius_of_cluster;
     /// One radius grid of the world per radius some cluster is scored within, ascending.
     std::vector<std::pair<float, RadiusGrid>> world_grids;
 
     Impl(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
-         std::span<const ClusterPair> pairs, const Eigen::Vector3f& view, float floor, const VerificationConfig& c)
+         std::span<const ClusterGroup> unit_groups, const Eigen::Vector3f& view, float floor,
+         const VerificationConfig& c)
         : config(c),
           floor_z(floor),
           occlusion(world, clusters, view, c.occlusion),
-          merged(pairs.begin(), pairs.end()),
-          radius_of_cluster(cluster_score_radii(world, clusters, verified, pairs, c)) {
+          groups(unit_groups.begin(), unit_groups.end()),
+          radius_of_cluster(cluster_score_radii(world, clusters, verified, unit_groups, c)) {
         std::vector<float> radii = radius_of_cluster;
         radii.push_back(c.score_radius);
         std::sort(radii.begin(), radii.end());
@@ -116,16 +125,13 @@ struct VerificationWorld::Impl {
         for (const float radius : radii) world_grids.emplace_back(radius, RadiusGrid(world, radius));
     }
 
-    /// The clusters a candidate of cluster (or merged pair) c leaves out of the occluders.
-    std::array<std::uint32_t, 2> excluded(std::size_t c, std::size_t& count) const {
+    /// The clusters a candidate of cluster (or group) c leaves out of the occluders; `own` holds
+    /// a cluster's.
+    std::span<const std::uint32_t> excluded(std::size_t c, std::uint32_t& own) const {
         const std::size_t clusters = occlusion.cluster_count();
-        if (c < clusters) {
-            count = 1;
-            return {static_cast<std::uint32_t>(c), 0};
-        }
-        const ClusterPair& pair = merged.at(c - clusters);
-        count = 2;
-        return {pair.first, pair.second};
+        if (c >= clusters) return groups.at(c - clusters);
+        own = static_cast<std::uint32_t>(c);
+        return {&own, 1};
     }
 
     const RadiusGrid& world_grid(std::size_t c) const {
@@ -197,15 +203,19 @@ ScanClusters::ScanClusters(ScanClusters&&) noexcept = default;
 ScanClusters& ScanClusters::operator=(ScanClusters&&) noexcept = default;
 
 VerificationWorld::VerificationWorld(const Points& world, std::span<const Indices> clusters,
-                                     std::span<const std::uint8_t> verified, std::span<const ClusterPair> merged,
+                                     std::span<const std::uint8_t> verified, std::span<const ClusterGroup> groups,
                                      const Eigen::Vector3f& viewpoint, float floor_z, const VerificationConfig& config) {
     validate_verification_config(config);
     if (verified.size() != clusters.size())
         throw std::invalid_argument("VerificationWorld: one verified flag per cluster is needed");
-    for (const ClusterPair& pair : merged)
-        if (pair.first >= clusters.size() || pair.second >= clusters.size() || pair.first == pair.second)
-            throw std::invalid_argument("VerificationWorld: a merged pair must name two different clusters");
-    impl_ = std::make_unique<Impl>(world, clusters, verified, merged, viewpoint, floor_z, config);
+    for (const ClusterGroup& group : groups) {
+        ClusterGroup sorted = group;
+        std::sort(sorted.begin(), sorted.end());
+        if (sorted.empty() || sorted.back() >= clusters.size() ||
+            std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+            throw std::invalid_argument("VerificationWorld: a group must name one or more different clusters");
+    }
+    impl_ = std::make_unique<Impl>(world, clusters, verified, groups, viewpoint, floor_z, config);
 }
 
 float VerificationWorld::score_radius(std::size_t c) const { return impl_->radius_of_cluster.at(c); }
@@ -282,9 +292,8 @@ VisibleModel occlude_model(const Points& full_model, const Eigen::Matrix4f& pose
     VisibleModel model;
     model.points = select_points(moved, above);
     model.visible.resize(static_cast<std::size_t>(model.points.cols()));
-    std::size_t excluded_count = 0;
-    const std::array<std::uint32_t, 2> excluded = w.excluded(c, excluded_count);
-    w.occlusion.visible(model.points, std::span<const std::uint32_t>(excluded.data(), excluded_count), model.visible);
+    std::uint32_t own = 0;
+    w.occlusion.visible(model.points, w.excluded(c, own), model.visible);
     model.visible_count = static_cast<std::uint32_t>(std::count(model.visible.begin(), model.visible.end(), 1));
     return model;
 }

@@ -1,4 +1,5 @@
 #include "vpod/engine/detector.hpp"
+#include "vpod/engine/evaluation.hpp"
 
 #include "../support/chair_scenes.hpp"
 
@@ -298,6 +299,7 @@ void expect_same(const DetectionResult& a, const DetectionResult& b) {
         const Detection& x = a.detections[d];
         const Detection& y = b.detections[d];
         EXPECT_EQ(x.cluster, y.cluster);
+        EXPECT_EQ(x.split_from, y.split_from);
         EXPECT_EQ(x.points, y.points);
         EXPECT_EQ(x.object_class, y.object_class);
         EXPECT_EQ(x.best, y.best);
@@ -400,6 +402,137 @@ TEST(DetectorBadInput, BadConfigsAndDatabasesAreRefused) {
                   std::string::npos)
             << error.what();
     }
+}
+
+
+/// A database of the reference chair and the round table.
+const ModelDatabase& chair_and_table_database() {
+    static const ModelDatabase database = [] {
+        scanner::SceneObject table;
+        table.source = scanner::BuiltinSource{"round_table", {}};
+        table.object_class = scanner::ObjectClass::table;
+        return test::objects_database({{reference_chair(), "chair", "chair"}, {table, "table", "round_table"}});
+    }();
+    return database;
+}
+
+/// A chair with its back to a round table, the two less than the segmentation's 10 cm apart but
+/// more than the split stage's 5 cm: one cluster as segmented.
+struct ChairAgainstTable {
+    SceneScan scene = scan_scene({[] {
+                                      scanner::SceneObject table;
+                                      table.source = scanner::BuiltinSource{"round_table", {}};
+                                      table.object_class = scanner::ObjectClass::table;
+                                      table.position = {2.6f, 0.55f, 0.0f};
+                                      return table;
+                                  }(),
+                                  [] {
+                                      scanner::SceneObject chair = reference_chair();
+                                      chair.position = {2.6f, -0.155f, 0.0f};
+                                      chair.yaw_deg = -90;  // facing away from the table
+                                      return chair;
+                                  }()});
+
+    /// The least distance between a table point and a chair point that segmentation keeps.
+    float gap(const SegmentationConfig& config) const {
+        Points points = scene.scan.cloud.points;
+        const SegmentedScan segmented = segment_scan(points, config);
+        std::vector<std::uint32_t> label_of_segmented(static_cast<std::size_t>(segmented.points.cols()), 0);
+        for (std::size_t i = 0; i < segmented.segmented_of_input.size(); ++i)
+            if (segmented.segmented_of_input[i] != kNotSegmented)
+                label_of_segmented[segmented.segmented_of_input[i]] = scene.scan.cloud.label[i];
+        float least = std::numeric_limits<float>::infinity();
+        for (Eigen::Index a = 0; a < segmented.points.cols(); ++a)
+            if (label_of_segmented[a] == 1)
+                for (Eigen::Index b = 0; b < segmented.points.cols(); ++b)
+                    if (label_of_segmented[b] == 2)
+                        least = std::min(least, (segmented.points.col(a) - segmented.points.col(b)).norm());
+        return least;
+    }
+};
+
+/// The detection holding most of scene object `label`'s points.
+const Detection& holding_most_of(const DetectionResult& result, const scanner::Scan& scan, std::uint32_t label) {
+    const auto count = [&](const Detection& detection) {
+        return std::count_if(detection.points.begin(), detection.points.end(),
+                             [&](std::uint32_t i) { return scan.cloud.label[i] == label; });
+    };
+    return *std::max_element(result.detections.begin(), result.detections.end(),
+                             [&](const Detection& a, const Detection& b) { return count(a) < count(b); });
+}
+
+TEST(Detector, AChairAgainstATableInOneClusterIsSplitIntoAChairAndATable) {
+    const ChairAgainstTable scene;
+    const scanner::Scan& scan = scene.scene.scan;
+    const Detector detector(chair_and_table_database());
+    ASSERT_TRUE(detector.config().split_unclassified.has_value());
+    const float gap = scene.gap(detector.config().segmentation);
+    ASSERT_GT(gap, detector.config().split_unclassified->tolerance);
+    ASSERT_LT(gap, detector.config().segmentation.clustering.tolerance);
+
+    // Without the split stage the chair and the table's top are one cluster, of neither class
+    // (the chair hides the table's column: its foot is a cluster of its own).
+    DetectorConfig unsplit = detector.config();
+    unsplit.split_unclassified.reset();
+    const DetectionResult joined = Detector(chair_and_table_database(), unsplit).detect(scan.cloud.points, scene.scene.sensor_pose);
+    const Detection& both = holding_most_of(joined, scan, 2);
+    EXPECT_EQ(&both, &holding_most_of(joined, scan, 1));
+    EXPECT_FALSE(both.object_class.has_value());
+    for (const Detection& detection : joined.detections) EXPECT_FALSE(detection.split_from.has_value());
+
+    const DetectionResult split = detector.detect(scan.cloud.points, scene.scene.sensor_pose);
+    const Detection& chair = holding_most_of(split, scan, 2);
+    const Detection& table = holding_most_of(split, scan, 1);
+    ASSERT_NE(&chair, &table);
+    for (const Detection* piece : {&chair, &table}) {
+        ASSERT_TRUE(piece->split_from.has_value());
+        EXPECT_EQ(*piece->split_from, both.cluster);
+        EXPECT_GT(piece->cluster, split.clusters_found);
+        EXPECT_EQ(piece->prefilter, PrefilterVerdict::Kept);
+    }
+    ASSERT_TRUE(chair.object_class.has_value());
+    ASSERT_TRUE(table.object_class.has_value());
+    EXPECT_EQ(*chair.object_class, "chair");
+    EXPECT_EQ(*table.object_class, "table");
+    // Each where it stands: its object frame's origin within 10 cm of the scene's.
+    const auto placed = [&](const Detection& detection) -> Eigen::Vector2f {
+        const Candidate& best = *detection.best_candidate();
+        const Eigen::Matrix4f object_to_world =
+            best.pose * detector.database().full_models[best.full_model].object_pose->matrix();
+        return object_to_world.topRightCorner<2, 1>();
+    };
+    EXPECT_LT((placed(chair) - Eigen::Vector2f(2.6f, -0.155f)).norm(), 0.10f);
+    EXPECT_LT((placed(table) - Eigen::Vector2f(2.6f, 0.55f)).norm(), 0.10f);
+    // The split cluster is not reported but kept aside as replaced, and the pieces hold only its points.
+    for (const Detection& detection : split.detections) EXPECT_NE(detection.cluster, both.cluster);
+    ASSERT_EQ(split.replaced.size(), 1u);
+    EXPECT_EQ(split.replaced[0].cluster, both.cluster);
+    EXPECT_EQ(split.replaced[0].points, both.points);
+    EXPECT_FALSE(split.replaced[0].object_class.has_value());
+    EXPECT_TRUE(std::includes(both.points.begin(), both.points.end(), chair.points.begin(), chair.points.end()));
+    EXPECT_TRUE(std::includes(both.points.begin(), both.points.end(), table.points.begin(), table.points.end()));
+
+    // An evaluation's dashed lines: as segmented, the table holds most of the joined cluster and the
+    // chair has no cluster of its own; after the split each has one.
+    const std::vector<TruthObject> truth{{1, "table", {{2.6f, 0.55f, 0}, 0}, 0, "round_table"},
+                                         {2, "chair", {{2.6f, -0.155f, 0}, -90 * std::numbers::pi_v<float> / 180}, 1,
+                                          "four_leg_chair"}};
+    const ScanRecord record = make_scan_record(detector, split, scan.cloud.label, truth);
+    ASSERT_EQ(record.furniture.size(), 2u);
+    EXPECT_TRUE(record.furniture[0].own_cluster && record.furniture[0].own_segmented_cluster);
+    EXPECT_TRUE(record.furniture[1].own_cluster);
+    EXPECT_FALSE(record.furniture[1].own_segmented_cluster);
+    RocAccumulator accumulator;
+    accumulator.add(record);
+    const EvaluationSummary summary = accumulator.summary();
+    EXPECT_EQ(summary.max_possible_tpr, 1.0);
+    EXPECT_EQ(summary.max_possible_tpr_segmented, 0.5);
+
+    // The same on one thread.
+    DetectorConfig one_thread = detector.config();
+    one_thread.threads = 1;
+    const DetectionResult again = Detector(chair_and_table_database(), one_thread).detect(scan.cloud.points, scene.scene.sensor_pose);
+    expect_same(again, split);
 }
 
 }  // namespace

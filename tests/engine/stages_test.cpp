@@ -416,6 +416,22 @@ TEST(VerifyStages, ASparseClusterIsScoredWithinARadiusThatFollowsItsSpacing) {
                  std::invalid_argument);
 }
 
+TEST(VerifyStages, AGroupIsScoredWithinARadiusFromItsClustersPoints) {
+    const SpacedClusters scene;
+    const VerificationConfig config;
+    const std::vector<ClusterGroup> groups{{1}, {2}, {0, 2}};
+    const VerificationWorld world(scene.world, scene.clusters, scene.verified, groups, Eigen::Vector3f::Zero(), 0.0f, config);
+    EXPECT_EQ(world.score_radius(3), world.score_radius(1));  // a piece of the sparse cluster: its radius
+    EXPECT_NEAR(world.score_radius(4), 0.09f, 1e-6f);         // of the unverified sparse cluster: from its points
+    // The dense and the sparse cluster's points together: their median spacing is the dense one's.
+    EXPECT_EQ(world.score_radius(5), config.score_radius);
+
+    for (const std::vector<ClusterGroup>& bad :
+         {std::vector<ClusterGroup>{{}}, std::vector<ClusterGroup>{{1, 1}}, std::vector<ClusterGroup>{{0, 3}}})
+        EXPECT_THROW(VerificationWorld(scene.world, scene.clusters, scene.verified, bad, Eigen::Vector3f::Zero(), 0.0f, config),
+                     std::invalid_argument);
+}
+
 TEST(VerifyStages, AModelBetweenASparseClustersRowsMatchesWithinTheWiderRadius) {
     // The model lies between the sparse cluster's rows, 4.1 cm from its nearest points: beyond
     // the fixed 4 cm, within the cluster's 9 cm.

@@ -24,19 +24,34 @@ inline scanner::SceneObject reference_chair() {
     return chair;
 }
 
-/// A one-object database from 2 of the paper's distances x 16 rotations of `object`, each full
-/// model (`name`_distance_rotation) of `class_name` with its object pose.
-inline ModelDatabase one_object_database(const scanner::SceneObject& object, const std::string& class_name,
-                                         const std::string& name) {
+/// One object of a test database: the object, its class and its full models' name.
+struct DatabaseObject {
+    scanner::SceneObject object;
+    std::string class_name;
+    std::string name;
+};
+
+/// A database from 2 of the paper's distances x 16 rotations of each object, each full model
+/// (`name`_distance_rotation) of its class with its object pose.
+inline ModelDatabase objects_database(const std::vector<DatabaseObject>& objects) {
     scanner::AcquireConfig config;
     config.distances_m = {1.66, 2.59};
-    const TriangleMesh mesh = scanner::object_mesh(object, name, "");
     std::vector<ModelView> views;
-    for (const scanner::AcquiredView& view : scanner::acquire(mesh, config))
-        views.push_back({class_name, name + "_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index),
-                         view.cloud.points, view.cloud.viewpoint.origin.cast<float>(),
-                         scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
+    for (const DatabaseObject& object : objects) {
+        const TriangleMesh mesh = scanner::object_mesh(object.object, object.name, "");
+        for (const scanner::AcquiredView& view : scanner::acquire(mesh, config))
+            views.push_back({object.class_name,
+                             object.name + "_" + std::to_string(view.distance_index) + "_" + std::to_string(view.rotation_index),
+                             view.cloud.points, view.cloud.viewpoint.origin.cast<float>(),
+                             scanner::acquisition_pose(config.sensor, view.distance_m, view.rotation_deg)});
+    }
     return build_model_database(views);
+}
+
+/// objects_database of one object.
+inline ModelDatabase one_object_database(const scanner::SceneObject& object, const std::string& class_name,
+                                         const std::string& name) {
+    return objects_database({{object, class_name, name}});
 }
 
 /// A chairs-only database (a one-class database, itself a case of the issue) of the reference chair.

@@ -33,7 +33,8 @@ using test::slurp;
 const std::string kOptions =
     "--top-k 5 --min-score 0.5 --min-two-way-score 0.4 --score-radius 0.025 --max-tilt-deg 12 "
     "--max-floor-offset 0.12 --max-top-difference 0.35 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 "
-    "--cluster-tolerance 0.09 --model-leaf 0.02 --icp-normal-radius 0.06 --score-radius-spacing 2 --merge-top-k 3";
+    "--cluster-tolerance 0.09 --model-leaf 0.02 --icp-normal-radius 0.06 --score-radius-spacing 2 --merge-top-k 3 "
+    "--split-tolerance 0.04 --split-top-k 6 --split-too-large";
 
 class DetectorOptionsCli : public test::ScratchDirTest {
 protected:
@@ -114,6 +115,9 @@ TEST_F(DetectorOptionsCli, EvalAndDetectGiveTheSameOutcomesForTheSameOptions) {
     EXPECT_FLOAT_EQ(summary.at("configuration").at("alignment").at("icp_normal_radius_m").get<float>(), 0.06f);
     EXPECT_EQ(summary.at("configuration").at("alignment").at("icp_metric"), "point_to_plane");
     EXPECT_EQ(summary.at("configuration").at("merge_stacked").at("top_k"), 3);
+    EXPECT_FLOAT_EQ(summary.at("configuration").at("split_unclassified").at("tolerance_m").get<float>(), 0.04f);
+    EXPECT_EQ(summary.at("configuration").at("split_unclassified").at("top_k"), 6);
+    EXPECT_EQ(summary.at("configuration").at("split_unclassified").at("too_large"), true);
     EXPECT_NE(slurp(dir_ / "eval" / "report.md").find(summary.at("fingerprint").get<std::string>()), std::string::npos);
 }
 
@@ -129,6 +133,12 @@ TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
         run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "u.json").string() + " --no-merge-stacked");
     ASSERT_EQ(unmerged.status, 0) << unmerged.err;
     EXPECT_TRUE(json::parse(slurp(dir_ / "u.json")).at("configuration").at("merge_stacked").is_null());
+    EXPECT_FLOAT_EQ(out.at("configuration").at("split_unclassified").at("tolerance_m").get<float>(), 0.05f);
+    EXPECT_EQ(out.at("configuration").at("split_unclassified").at("too_large"), false);
+    const test::RunResult unsplit = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "s.json").string() + " --no-split");
+    ASSERT_EQ(unsplit.status, 0) << unsplit.err;
+    EXPECT_TRUE(json::parse(slurp(dir_ / "s.json")).at("configuration").at("split_unclassified").is_null());
+    for (const json& detection : out.at("detections")) EXPECT_TRUE(detection.contains("split_from"));
     bool verified = false, rejected = false;
     for (const json& detection : out.at("detections")) {
         ASSERT_EQ(detection.at("explain").size(), detection.at("candidates").get<std::size_t>());
@@ -202,7 +212,9 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
                                   "--model-leaf -0.01", "--model-leaf inf",
                                   "--ranking best", "--icp-motion free", "--icp-metric plane",
                                   "--icp-normal-radius 0", "--icp-normal-radius inf", "--icp-point-weight -1",
-                                  "--score-radius-spacing -1", "--score-radius-spacing nan", "--merge-top-k 0"}) {
+                                  "--score-radius-spacing -1", "--score-radius-spacing nan", "--merge-top-k 0",
+                                  "--split-tolerance 0", "--split-tolerance 0.1", "--split-top-k 0",
+                                  "--split-tolerance 0.04 --no-split"}) {
         const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
         EXPECT_EQ(result.status, 1) << bad;
         const std::string option = bad.substr(0, bad.find(' '));

@@ -30,8 +30,8 @@ ScanRecord sample_record() {
     cluster.candidates.push_back(chair);
     record.clusters.push_back(cluster);
     record.clusters.push_back(ClusterRecord{});
-    record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1, "office_chair"}, true, true});
-    record.furniture.push_back({TruthObject{6, "table", FloorPose{{3.0f, 1.0f, 0.0f}, 0.0f}, 0, "round_table"}, false, false});
+    record.furniture.push_back({TruthObject{4, "chair", FloorPose{{1.5f, -2.0f, 0.0f}, 0.25f}, 1, "office_chair"}, true, true, false});
+    record.furniture.push_back({TruthObject{6, "table", FloorPose{{3.0f, 1.0f, 0.0f}, 0.0f}, 0, "round_table"}, false, false, false});
     return record;
 }
 
@@ -56,6 +56,8 @@ TEST(EvalRecord, ALineReadsBackToTheSameRecord) {
     EXPECT_EQ(read.furniture[0].object.label, 4u);
     EXPECT_EQ(read.furniture[0].object.type, "office_chair");
     EXPECT_TRUE(read.furniture[0].seen);
+    EXPECT_TRUE(read.furniture[0].own_cluster);
+    EXPECT_FALSE(read.furniture[0].own_segmented_cluster);
     EXPECT_EQ(read.furniture[1].object.type, "round_table");
     EXPECT_FALSE(read.furniture[1].seen);
 }
@@ -127,13 +129,21 @@ TEST(EvalRecord, BadValuesAreRefusedWithTheirPointer) {
     EXPECT_NE(refusal(line).find("run the evaluation again"), std::string::npos) << refusal(line);
     line = good;
     line["record"] = 2;  // before the object level's types
-    EXPECT_EQ(refusal(line), "/record: record format 2, this build reads 4 (results of another vpod version: run the "
+    EXPECT_EQ(refusal(line), "/record: record format 2, this build reads 5 (results of another vpod version: run the "
                              "evaluation again)");
     line = good;
     line["record"] = 3;  // before the class ranks: such a line has none to read
     for (nlohmann::json& cluster : line["clusters"]) cluster.erase("class_rank");
-    EXPECT_EQ(refusal(line), "/record: record format 3, this build reads 4 (results of another vpod version: run the "
+    EXPECT_EQ(refusal(line), "/record: record format 3, this build reads 5 (results of another vpod version: run the "
                              "evaluation again)");
+    line = good;
+    line["record"] = 4;  // before the plain clustering's dashed line: no own_segmented_cluster
+    for (nlohmann::json& furniture : line["furniture"]) furniture.erase("own_segmented_cluster");
+    EXPECT_EQ(refusal(line), "/record: record format 4, this build reads 5 (results of another vpod version: run the "
+                             "evaluation again)");
+    line = good;
+    line["furniture"][1]["own_segmented_cluster"] = true;
+    EXPECT_EQ(refusal(line), "/furniture/1/own_segmented_cluster: true for an object not seen");
     EXPECT_EQ(refusal(nlohmann::json::array()), "/: missing \"clusters\"");
     EXPECT_EQ(refusal(good), "");
 }

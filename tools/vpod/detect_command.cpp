@@ -101,6 +101,7 @@ json detections_json(const DetectOptions& options, const Detector& detector, con
               {"icp_sum", t.icp_ms},
               {"occlusion_sum", t.occlusion_ms},
               {"scoring_sum", t.scoring_ms},
+              {"split", t.split_ms},
               {"total", t.total_ms}}}};
 }
 
@@ -226,6 +227,7 @@ void print_truth_table(const DetectOptions& options, const json& truth, const De
         }
         std::string cluster = std::to_string(detection.cluster);
         for (const std::uint32_t other : detection.merged_clusters) cluster += "+" + std::to_string(other);
+        if (detection.split_from) cluster += "<" + std::to_string(*detection.split_from);
         std::printf("%-7s %6zu  %-24s %4.0f%%  %-6s %-36s %5s %5s %6s %6s %7s  %s\n", cluster.c_str(), detection.points.size(),
                     truth_name.c_str(), 100 * seen, found_class.c_str(), model.c_str(), score, two_way, distance, error,
                     yaw_error, std::string(cluster_outcome_text(outcome)).c_str());

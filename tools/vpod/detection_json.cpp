@@ -33,6 +33,7 @@ json candidate_json(const ModelDatabase& database, const Candidate& candidate) {
 json detection_json(const ModelDatabase& database, const Detection& detection, bool explain) {
     json item = {{"cluster", detection.cluster},
                  {"merged_clusters", detection.merged_clusters},
+                 {"split_from", detection.split_from ? json(*detection.split_from) : json(nullptr)},
                  {"class", detection.object_class ? json(*detection.object_class) : json(nullptr)}};
     static constexpr const char* kBestFields[] = {"model", "model_id", "entry", "cut", "cut_m", "pose", "score",
                                                   "two_way_score", "retrieval_distance", "unoccluded_points", "verdict"};

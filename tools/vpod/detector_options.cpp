@@ -60,6 +60,24 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
         ->check(whole_number<std::uint32_t>())
         ->check(CLI::Range(1u, 4096u))
         ->excludes("--no-merge-stacked");
+    command
+        .add_flag("--no-split", options.no_split,
+                  "Do not cut clusters left without a class at a tighter tolerance to verify their pieces")
+        ->group(segment);
+    number("--split-tolerance", options.split_tolerance,
+           "Largest gap inside a piece of a cluster left without a class (m; below --cluster-tolerance)", segment)
+        ->check(kFinite & CLI::PositiveNumber)
+        ->excludes("--no-split");
+    number("--split-top-k", options.split_top_k, "Candidates a piece of a cluster left without a class is verified with",
+           segment)
+        ->check(whole_number<std::uint32_t>())
+        ->check(CLI::Range(1u, 4096u))
+        ->excludes("--no-split");
+    command
+        .add_flag("--split-too-large", options.split_too_large,
+                  "Also cut the clusters too large for the prefilter (walls with furniture against them)")
+        ->group(segment)
+        ->excludes("--no-split");
 
     const char* retrieve = "Detector: retrieval";
     number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest entries", retrieve)
@@ -163,6 +181,12 @@ DetectorConfig detector_config(const DetectorOptions& options, const ModelDataba
     config.decision.use_two_way_score = !options.one_way;
     if (options.no_merge_stacked) config.merge_stacked.reset();
     else if (config.merge_stacked) config.merge_stacked->top_k = options.merge_top_k;
+    if (options.no_split) config.split_unclassified.reset();
+    else if (config.split_unclassified) {
+        if (!(options.split_tolerance < config.segmentation.clustering.tolerance))
+            throw CLI::ValidationError("--split-tolerance", "must be below --cluster-tolerance");
+        config.split_unclassified = SplitConfig{options.split_tolerance, options.split_top_k, options.split_too_large};
+    }
     try {
         validate_detector_config(config);
     } catch (const std::invalid_argument& error) {
@@ -212,6 +236,11 @@ json detector_config_json(const DetectorConfig& c) {
                                                      {"footprint_margin_m", c.merge_stacked->stacking.footprint_margin},
                                                      {"top_k", c.merge_stacked->top_k}}
                                               : json(nullptr)},
+            {"split_unclassified",
+             c.split_unclassified ? json{{"tolerance_m", c.split_unclassified->tolerance},
+                                        {"top_k", c.split_unclassified->top_k},
+                                        {"too_large", c.split_unclassified->too_large}}
+                                  : json(nullptr)},
             {"retrieval",
              {{"top_k", c.retrieval.top_k},
               {"ranking", ranking_name(c.retrieval.ranking)},

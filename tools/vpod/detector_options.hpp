@@ -25,6 +25,10 @@ struct DetectorOptions {
     std::uint32_t outlier_neighbours = 2;  ///< 0 turns it off
     bool no_merge_stacked = false;         ///< DetectorConfig::merge_stacked off
     std::uint32_t merge_top_k = MergeConfig{}.top_k;
+    bool no_split = false;                 ///< DetectorConfig::split_unclassified off
+    float split_tolerance = SplitConfig{}.tolerance;
+    std::uint32_t split_top_k = SplitConfig{}.top_k;
+    bool split_too_large = SplitConfig{}.too_large;
 };
 
 /// Adds the detector's options to `command` (grouped in its help), writing into `options`.

@@ -362,9 +362,13 @@ ordered_json summary_json(const Outcome& outcome, const RunConfig& run) {
             {"scans", s.scans},
             {"failed_scans", outcome.failed.size()},
             {"furniture_objects",
-             {{"total", s.furniture_total}, {"seen", s.furniture_seen}, {"with_own_cluster", s.furniture_with_own_cluster}}},
+             {{"total", s.furniture_total},
+              {"seen", s.furniture_seen},
+              {"with_own_cluster", s.furniture_with_own_cluster},
+              {"with_own_segmented_cluster", s.furniture_with_own_segmented_cluster}}},
             {"methods", std::move(methods)},
             {"max_possible_tpr", s.max_possible_tpr},
+            {"max_possible_tpr_segmented", s.max_possible_tpr_segmented},
             {"clusters", {{"furniture", s.furniture_clusters}, {"other", s.other_clusters}}},
             {"fingerprint", run.fingerprint},
             {"configuration", ordered_json(run.document.at("configuration"))}};
@@ -527,7 +531,9 @@ std::string report_md(const Outcome& outcome, const RunConfig& run) {
     r << "## Clusters: the paper's ROC (V, Fig. 7)\n\n"
       << s.furniture_clusters << " furniture and " << s.other_clusters << " other clusters; " << s.furniture_seen
       << " chairs and tables seen, " << s.furniture_with_own_cluster
-      << " with a cluster of their own: the best possible TPR (dashed line) is " << percent(s.max_possible_tpr) << ".\n\n"
+      << " with a cluster of their own: the best possible TPR (dashed line) is " << percent(s.max_possible_tpr)
+      << " (the plain clustering's, before the detector merges and splits clusters: "
+      << percent(s.max_possible_tpr_segmented) << ").\n\n"
       << "![ROC](roc.svg)\n\n"
       << "| method | best TPR | FPR at best TPR | TPR at 5 % FPR | AUC |\n|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < kMethods; ++i)

@@ -65,7 +65,8 @@ json scan_record_json(const ScanRecord& record) {
                              {"yaw_rad", pose.yaw_rad},
                              {"symmetry", f.object.symmetry},
                              {"seen", f.seen},
-                             {"own_cluster", f.own_cluster}});
+                             {"own_cluster", f.own_cluster},
+                             {"own_segmented_cluster", f.own_segmented_cluster}});
     }
     return {{"record", kScanRecordFormat}, {"clusters", std::move(clusters)}, {"furniture", std::move(furniture)}};
 }
@@ -137,6 +138,10 @@ ScanRecord scan_record_from_json(const json& line) {
         furniture_object.seen = r.at("seen").value<bool>(r.get(f, "seen"));
         furniture_object.own_cluster = r.at("own_cluster").value<bool>(r.get(f, "own_cluster"));
         if (furniture_object.own_cluster && !furniture_object.seen) r.at("own_cluster").fail("true for an object not seen");
+        furniture_object.own_segmented_cluster =
+            r.at("own_segmented_cluster").value<bool>(r.get(f, "own_segmented_cluster"));
+        if (furniture_object.own_segmented_cluster && !furniture_object.seen)
+            r.at("own_segmented_cluster").fail("true for an object not seen");
         record.furniture.push_back(std::move(furniture_object));
     }
     return record;

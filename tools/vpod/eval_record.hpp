@@ -14,7 +14,7 @@ namespace vpod::cli {
 /// cluster's truth object type, and every chair and table of the ground truth (not only the
 /// seen ones) with its type and whether it was seen, for the object level; 4 adds each cluster's
 /// class_rank, for candidate recall.
-inline constexpr unsigned kScanRecordFormat = 4;
+inline constexpr unsigned kScanRecordFormat = 5;
 
 /// {"record": 4, "clusters": [...], "furniture": [...]} (the caller adds "item" and its own keys).
 nlohmann::json scan_record_json(const ScanRecord& record);

@@ -10,6 +10,8 @@
 //   decide     decision.hpp       which candidates are verified, and which one gives the class;
 //   merge      segmentation.hpp   clusters one above the other, verified together as one more
 //                                 cluster beside the rest, replace their parts where they explain more.
+//   split      segmentation.hpp   clusters still without a class cut at a tighter tolerance, their
+//                                 pieces verified in a second round, reported where one verifies.
 // A stage reads only what the stages before it produced, so a new one (other fragment remedies,
 // other scoring) goes between two others without touching them.
 
@@ -54,6 +56,31 @@ struct MergeConfig {
     std::uint32_t top_k = 4;
 };
 
+/// The split stage (DetectorConfig::split_unclassified): a reported cluster that no candidate
+/// verifies, nor any pair it is part of, is clustered again at a tighter tolerance
+/// (split_cluster), and its pieces the prefilter keeps are described, retrieved, aligned and
+/// scored in a second round, each with the whole cluster left out of the world (its other
+/// pieces hide nothing). Where a piece verifies, the pieces are reported instead of the cluster
+/// (DetectionResult::replaced keeps it).
+///
+/// Objects found / false furniture over the robustness table's nine rows: 301 / 82 against
+/// 259 / 71 without the stage held out (office30; 1.5 m 59 / 9 against 50 / 9), 327 / 126
+/// against 273 / 93 on the tuning scenes. The new false furniture is furniture placed wrong (a
+/// desk's piece turned half round or shifted), not clutter: office30's clutter called furniture
+/// stays 26.
+struct SplitConfig {
+    /// The pieces' clustering tolerance (metres), in (0, the segmentation's tolerance). On the
+    /// tuning scenes' nine rows: 7 cm 309 / 112, 6 cm 316 / 119, 5 cm 327 / 126, 4 cm 323 / 130.
+    float tolerance = 0.05f;
+    /// Candidates a piece is verified with (>= 1), the nearest of the retrieval's: 4 found 310 /
+    /// 118 there, 8 322 / 122, 12 (all) 327 / 126, at the same time within the runs' noise.
+    std::uint32_t top_k = 12;
+    /// Also cut the clusters the prefilter finds too large (walls, with furniture standing
+    /// against them) and verify the pieces it keeps. Off: on the tuning scenes 328 / 135 against
+    /// 327 / 126, and 27 ms more a scan (mean of ten, 2 threads): the scenes' walls stand apart.
+    bool too_large = false;
+};
+
 struct DetectorConfig {
     /// Clustering stage (IV-B). Its voxel grid must be the database's (features.hpp): the
     /// Detector refuses another; detector_defaults(database) starts from the right one. The
@@ -88,6 +115,10 @@ struct DetectorConfig {
     /// apart by the top's shadow) are also described, retrieved, aligned and scored together, as
     /// one more cluster, as the paper (VI) proposes (MergeConfig); nullopt: no merging.
     std::optional<MergeConfig> merge_stacked = MergeConfig{};
+    /// Clusters left without a class are cut at a tighter tolerance and their pieces verified
+    /// (SplitConfig): a chair standing against a table or a box, joined where they nearly touch.
+    /// nullopt: no splitting.
+    std::optional<SplitConfig> split_unclassified = SplitConfig{};
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.
     bool report_prefiltered = false;
@@ -141,6 +172,10 @@ struct Detection {
     /// its points, centroid, descriptors and candidates are then those of all of them together,
     /// and they are not reported on their own. Empty for a cluster alone.
     std::vector<std::uint32_t> merged_clusters;
+    /// For a piece of a split cluster (DetectorConfig::split_unclassified), the id of the cluster
+    /// it was cut from, which is then not reported; a piece's own id follows every cluster's of
+    /// the segmentation. nullopt for a cluster as segmented.
+    std::optional<std::uint32_t> split_from;
 
     const Candidate* best_candidate() const { return best ? &candidates[*best] : nullptr; }
 };
@@ -149,7 +184,8 @@ struct Detection {
 /// grid) is built while features (describe and retrieve) are computed and then the candidates
 /// aligned, so its time overlaps both; verification runs from the end of retrieval to the last
 /// score (alignment, any wait for the world, occlusion and scoring). icp/occlusion/scoring are
-/// summed over all candidates and threads.
+/// summed over all candidates and threads. The split stage's second round adds to features and
+/// verification; split_ms is its own wall clock.
 struct DetectionTimings {
     double segmentation_ms = 0;
     double features_ms = 0;
@@ -158,12 +194,18 @@ struct DetectionTimings {
     double icp_ms = 0;
     double occlusion_ms = 0;
     double scoring_ms = 0;
+    double split_ms = 0;
     double total_ms = 0;
 };
 
 struct DetectionResult {
     /// One per reported cluster (or merged pair, Detection::merged_clusters), ascending cluster id.
     std::vector<Detection> detections;
+    /// What the merge and split stages replaced, as it would be reported without them: the
+    /// reported parts of each merged pair and each split cluster, with their candidates,
+    /// ascending cluster id. An evaluation's plain clustering is these and the detections that
+    /// neither merged nor were cut.
+    std::vector<Detection> replaced;
     std::size_t clusters_found = 0;     ///< before the prefilter
     std::size_t segmented_points = 0;   ///< points left after outlier, voxel and floor removal
     std::size_t far_points = 0;         ///< input points beyond kMaxCoordinate, dropped as invalid

@@ -156,6 +156,9 @@ struct TruthFurniture {
     TruthObject object;
     bool seen = false;         ///< it has points in some cluster
     bool own_cluster = false;  ///< it is the furniture truth of at least one cluster (so seen)
+    /// The same of the plain clustering's clusters: before the detector's merge and split
+    /// stages (DetectionResult::replaced).
+    bool own_segmented_cluster = false;
 };
 
 struct ScanRecord {
@@ -302,8 +305,12 @@ struct EvaluationSummary {
     std::size_t furniture_total = 0;  ///< chairs and tables of the ground truth
     std::size_t furniture_seen = 0;
     std::size_t furniture_with_own_cluster = 0;
-    /// The paper's dashed line: furniture_with_own_cluster / furniture_seen (0 when none seen).
+    std::size_t furniture_with_own_segmented_cluster = 0;
+    /// The paper's dashed line: furniture_with_own_cluster / furniture_seen (0 when none seen),
+    /// over the clusters the detector reports.
     double max_possible_tpr = 0;
+    /// The same line for the plain clustering, before the detector's merge and split stages.
+    double max_possible_tpr_segmented = 0;
 };
 
 inline constexpr float kFoundPositionM = 0.15f;

@@ -163,6 +163,11 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+/// The clusters (places in the world's list) that one more unit of verification leaves out of the
+/// occluders: both parts of a merged pair, or the cluster a piece was cut from (split_cluster),
+/// whose other pieces then hide nothing of the piece's models.
+using ClusterGroup = std::vector<std::uint32_t>;
+
 /// What occlusion and the one-way score need of one scan: the occlusion scene of the world and a
 /// radius grid of it. The scene is an Embree BVH over every segmented point, about 60 ms on one
 /// core for an office scan: the detector builds it while it retrieves and aligns, which need
@@ -172,15 +177,15 @@ public:
     /// `world`: the segmented scan; `clusters`: index lists into it (disjoint), each left out of
     /// the world when one of its own candidates is tested, as the paper does; `verified[c]`:
     /// whether cluster c will have candidates (only those get a score radius of their own);
-    /// `merged[j]`: two clusters verified together as cluster clusters.size() + j (both left out,
-    /// scored within a radius from both's points); `floor_z`: mapped model points below it are
-    /// dropped. Throws std::invalid_argument as OcclusionScene, RadiusGrid and
-    /// validate_verification_config do, for a `verified` of another size than `clusters`, and
-    /// for a pair that does not name two different clusters.
+    /// `groups[j]`: the clusters left out for cluster clusters.size() + j, verified beside them
+    /// (ClusterGroup), scored within a radius from all their points; `floor_z`: mapped model
+    /// points below it are dropped. Throws std::invalid_argument as OcclusionScene, RadiusGrid
+    /// and validate_verification_config do, for a `verified` of another size than `clusters`,
+    /// and for a group that is empty, repeats a cluster or names one out of range.
     VerificationWorld(const Points& world, std::span<const Indices> clusters, std::span<const std::uint8_t> verified,
-                      std::span<const ClusterPair> merged, const Eigen::Vector3f& viewpoint, float floor_z,
+                      std::span<const ClusterGroup> groups, const Eigen::Vector3f& viewpoint, float floor_z,
                       const VerificationConfig& config);
-    /// The radius cluster (or merged pair) c's candidates are scored within
+    /// The radius cluster (or group) c's candidates are scored within
     /// (VerificationConfig::score_radius_per_spacing).
     float score_radius(std::size_t c) const;
     ~VerificationWorld();
@@ -215,7 +220,7 @@ Alignment align_candidate(const ModelDatabase& database, std::uint32_t entry, co
                           std::size_t c, const AlignmentConfig& config);
 
 /// The full model mapped into the scan, less its points below the floor height, and which of
-/// them the sensor could see (IV-D) with cluster c (both clusters of a merged pair) left out of
+/// them the sensor could see (IV-D) with cluster c (all of a group's) left out of
 /// the world.
 struct VisibleModel {
     Points points;
