@@ -69,7 +69,7 @@ constexpr float kRadiusStep = 0.005f;
 constexpr float kMaxRadiusFactor = 3;
 
 /// The score radius of each verified cluster (VerificationConfig::score_radius_per_spacing),
-/// then of each group (from all its clusters' points; one verified cluster's is its own);
+/// then of each group (from all its clusters' points; a group of one cluster takes its own);
 /// score_radius for the others.
 std::vector<float> cluster_score_radii(const Points& world, std::span<const Indices> clusters,
                                        std::span<const std::uint8_t> verified, std::span<const ClusterGroup> groups,
@@ -82,13 +82,20 @@ std::vector<float> cluster_score_radii(const Points& world, std::span<const Indi
                    ? std::min(kMaxRadiusFactor * config.score_radius, kRadiusStep * std::ceil(wanted / kRadiusStep))
                    : config.score_radius;
     };
+    // A cluster's own radius, once, for itself when verified and for every group of it alone (the
+    // pieces of a wall).
+    std::vector<std::uint8_t> alone(verified.begin(), verified.end());
+    for (const ClusterGroup& group : groups)
+        if (group.size() == 1) alone[group.front()] = 1;
+    std::vector<float> own(clusters.size(), config.score_radius);
     tbb::parallel_for(std::size_t{0}, clusters.size(), [&](std::size_t c) {
-        if (verified[c]) radii[c] = radius_of(clusters[c]);
+        if (alone[c]) own[c] = radius_of(clusters[c]);
+        if (verified[c]) radii[c] = own[c];
     });
     tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t j) {
         const ClusterGroup& group = groups[j];
-        if (group.size() == 1 && verified[group.front()]) {
-            radii[clusters.size() + j] = radii[group.front()];
+        if (group.size() == 1) {
+            radii[clusters.size() + j] = own[group.front()];
             return;
         }
         Indices joined;
