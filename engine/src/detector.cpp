@@ -101,6 +101,11 @@ void validate_detector_config(const DetectorConfig& c) {
                 "Detector: split_unclassified.tolerance must be > 0 and below the segmentation's cluster tolerance");
         if (c.split_unclassified->top_k == 0) throw std::invalid_argument("Detector: split_unclassified.top_k must be at least 1");
     }
+    if (c.join_unclassified) {
+        if (!(c.join_unclassified->max_gap >= 0) || !std::isfinite(c.join_unclassified->max_gap))
+            throw std::invalid_argument("Detector: join_unclassified.max_gap must be finite and >= 0");
+        if (c.join_unclassified->top_k == 0) throw std::invalid_argument("Detector: join_unclassified.top_k must be at least 1");
+    }
     if (c.merge_stacked) {
         prefixed("merge_stacked", [&] { validate_stacking_params(c.merge_stacked->stacking); });
         if (c.merge_stacked->top_k == 0) throw std::invalid_argument("Detector: merge_stacked.top_k must be at least 1");
@@ -146,6 +151,9 @@ void Detector::start() {
                                     " (start from detector_defaults(database))");
     retrieval_.emplace(database_, config_.retrieval);
     if (config_.threads > 0) arena_ = std::make_unique<Arena>(config_.threads);
+    for (const FullModel& model : database_.full_models)
+        for (Eigen::Index i = 0; i < model.points.cols(); ++i)
+            if (std::isfinite(model.points(2, i))) tallest_model_ = std::max(tallest_model_, model.points(2, i));
     const auto prepare = [&] { verification_models_ = verification_models(database_, config_.verification); };
     if (arena_) arena_->arena.execute(prepare);
     else prepare();
@@ -186,10 +194,22 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     // the prefilter drops alone.
     std::vector<std::uint32_t> world_ids = reported_clusters(segmented, config_.report_prefiltered);
     const std::size_t n = world_ids.size();
-    const std::vector<ClusterPair> stacked =
+    // Pairs of clusters: the stacked ones, verified with the clusters, then those side by side
+    // (not stacked), verified in the second round where neither part is classified.
+    std::vector<ClusterPair> pairs =
         config_.merge_stacked ? stacked_cluster_pairs(segmented.points, segmented.clusters,
                                                       config_.merge_stacked->stacking, config_.segmentation.prefilter)
                               : std::vector<ClusterPair>{};
+    const std::size_t stacked = pairs.size();
+    if (config_.join_unclassified)
+        for (const ClusterPair& pair : neighbouring_cluster_pairs(segmented.clusters, config_.join_unclassified->max_gap,
+                                                                  config_.segmentation.prefilter))
+            if (std::find(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(stacked), pair) ==
+                    pairs.begin() + static_cast<std::ptrdiff_t>(stacked) &&
+                segmented.clusters[pair.first].box.merged(segmented.clusters[pair.second].box).max().z() <=
+                    config_.segmentation.prefilter.floor_z + tallest_model_ +
+                        config_.verification.alignment.max_top_difference)
+                pairs.push_back(pair);
     // The pieces each cluster falls into (by its place in segmented.clusters), of those the
     // prefilter keeps and, when asked, of those too large: verified only if the cluster is not.
     std::vector<std::vector<SegmentedCluster>> pieces_of(segmented.clusters.size());
@@ -204,7 +224,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         });
     }
     result.timing.segmentation_ms = ms_since(start);
-    if (n == 0 && stacked.empty() &&
+    if (n == 0 && pairs.empty() &&
         std::all_of(pieces_of.begin(), pieces_of.end(), [](const auto& pieces) { return pieces.empty(); })) {
         result.timing.total_ms = ms_since(start);
         return result;
@@ -220,7 +240,7 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         return static_cast<std::uint32_t>(unit_of_cluster[c]);
     };
     std::vector<ClusterPair> merges;  // of units
-    for (const ClusterPair& pair : stacked) merges.push_back({unit(pair.first), unit(pair.second)});
+    for (const ClusterPair& pair : pairs) merges.push_back({unit(pair.first), unit(pair.second)});
     for (std::uint32_t c = 0; c < pieces_of.size(); ++c)
         if (!pieces_of[c].empty()) unit(c);
     // Verification units: the world's clusters (the reported ones, then unreported parts of pairs
@@ -245,13 +265,14 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     }
     const std::size_t world_clusters = unit_points.size();
     std::vector<ClusterGroup> groups;
-    for (const ClusterPair& pair : merges) {
+    for (std::size_t j = 0; j < merges.size(); ++j) {
+        const ClusterPair& pair = merges[j];
         const SegmentedCluster& a = segmented.clusters[world_ids[pair.first]];
         const SegmentedCluster& b = segmented.clusters[world_ids[pair.second]];
         const auto size_a = static_cast<float>(a.indices.size()), size_b = static_cast<float>(b.indices.size());
         centroids.push_back((a.centroid * size_a + b.centroid * size_b) / (size_a + size_b));
         unit_points.push_back(joined_indices(a.indices, b.indices));
-        kept.push_back(1);
+        kept.push_back(j < stacked);
         groups.push_back({pair.first, pair.second});
     }
     const std::size_t first_piece = unit_points.size();
@@ -296,9 +317,10 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         std::vector<Work> work;
         for (std::size_t q = 0; q < found.size(); ++q) {
             const std::size_t u = query_unit[q];
-            const std::size_t top_k = u < world_clusters ? found[q].size()
-                                      : u < first_piece  ? config_.merge_stacked->top_k
-                                                         : config_.split_unclassified->top_k;
+            const std::size_t top_k = u < world_clusters           ? found[q].size()
+                                      : u < world_clusters + stacked ? config_.merge_stacked->top_k
+                                      : u < first_piece              ? config_.join_unclassified->top_k
+                                                                     : config_.split_unclassified->top_k;
             const std::size_t count = std::min<std::size_t>(found[q].size(), top_k);
             for (std::size_t k = 0; k < count; ++k) work.push_back({query_unit[q], found[q][k], {}, {}});
         }
@@ -366,16 +388,19 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
 
     // Merge: the best-ranked pairs first, each part once, a pair only where it explains more of the
     // scan than each part's own choice does.
-    std::vector<std::size_t> order(merges.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t j, std::size_t k) {
-        const Candidate* a = chosen(world_clusters + j);
-        const Candidate* b = chosen(world_clusters + k);
-        return a && (!b || ranks_before(*a, j, *b, k, config_.decision));
-    });
     std::vector<std::uint8_t> taken(world_clusters, 0);
     std::vector<std::size_t> accepted;
-    for (const std::size_t j : order) {
+    const auto best_pairs_first = [&](std::size_t from, std::size_t to) {
+        std::vector<std::size_t> order(to - from);
+        std::iota(order.begin(), order.end(), from);
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t j, std::size_t k) {
+            const Candidate* a = chosen(world_clusters + j);
+            const Candidate* b = chosen(world_clusters + k);
+            return a && (!b || ranks_before(*a, j, *b, k, config_.decision));
+        });
+        return order;
+    };
+    for (const std::size_t j : best_pairs_first(0, stacked)) {
         const Candidate* pair = chosen(world_clusters + j);
         if (!pair) break;
         const ClusterPair& parts = merges[j];
@@ -389,12 +414,13 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         accepted.push_back(j);
     }
 
-    // Split: the pieces of the clusters still without a class, in a second round.
+    // Split and join: the pieces of the clusters still without a class, and the pairs side by side
+    // of two such, in a second round.
     std::vector<std::uint8_t> second_round(units, 0);
-    for (std::size_t p = 0; p < parent_of_piece.size(); ++p) {
-        const std::uint32_t parent = parent_of_piece[p];
-        second_round[first_piece + p] = !taken[parent] && !chosen(parent);
-    }
+    const auto unclassified = [&](std::uint32_t u) { return !taken[u] && !chosen(u); };
+    for (std::size_t p = 0; p < parent_of_piece.size(); ++p) second_round[first_piece + p] = unclassified(parent_of_piece[p]);
+    for (std::size_t j = stacked; j < merges.size(); ++j)
+        second_round[world_clusters + j] = unclassified(merges[j].first) && unclassified(merges[j].second);
     std::vector<std::uint8_t> split(world_clusters, 0);  // clusters whose pieces are reported instead
     if (std::find(second_round.begin(), second_round.end(), 1) != second_round.end()) {
         const Clock::time_point t = Clock::now();
@@ -404,6 +430,13 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
         verify_units(piece_work, *world, *piece_clusters);
         for (std::size_t p = 0; p < parent_of_piece.size(); ++p)
             if (chosen(first_piece + p)) split[parent_of_piece[p]] = 1;
+        for (const std::size_t j : best_pairs_first(stacked, merges.size())) {
+            const ClusterPair& parts = merges[j];
+            if (!second_round[world_clusters + j] || !chosen(world_clusters + j)) continue;
+            if (taken[parts.first] || taken[parts.second] || split[parts.first] || split[parts.second]) continue;
+            taken[parts.first] = taken[parts.second] = 1;
+            accepted.push_back(j);
+        }
         result.timing.split_ms = ms_since(t);
     }
     result.timing.verification_ms = ms_since(verification_start);
@@ -428,8 +461,8 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
     };
     for (const std::size_t j : accepted) {
         Detection& detection = detections.emplace_back();
-        detection.cluster = stacked[j].first + 1;
-        detection.merged_clusters = {stacked[j].second + 1};
+        detection.cluster = pairs[j].first + 1;
+        detection.merged_clusters = {pairs[j].second + 1};
         detection.centroid = centroids[world_clusters + j];
         detection.points = joined_indices(part_input_points(merges[j].first), part_input_points(merges[j].second));
         fill(detection, world_clusters + j);

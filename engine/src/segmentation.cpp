@@ -132,4 +132,22 @@ std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<c
     return pairs;
 }
 
+std::vector<ClusterPair> neighbouring_cluster_pairs(std::span<const SegmentedCluster> clusters, float max_gap,
+                                                    const BoxPrefilterParams& prefilter) {
+    if (!(max_gap >= 0) || !std::isfinite(max_gap))
+        throw std::invalid_argument("neighbouring_cluster_pairs: max_gap must be finite and >= 0");
+    std::vector<ClusterPair> pairs;
+    for (std::size_t a = 0; a < clusters.size(); ++a) {
+        if (clusters[a].verdict == PrefilterVerdict::TooLarge) continue;
+        for (std::size_t b = a + 1; b < clusters.size(); ++b) {
+            if (clusters[b].verdict == PrefilterVerdict::TooLarge) continue;
+            if (clusters[a].verdict != PrefilterVerdict::Kept && clusters[b].verdict != PrefilterVerdict::Kept) continue;
+            if (clusters[a].box.exteriorDistance(clusters[b].box) > max_gap) continue;
+            if (prefilter_box(clusters[a].box.merged(clusters[b].box), prefilter) != PrefilterVerdict::Kept) continue;
+            pairs.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+        }
+    }
+    return pairs;
+}
+
 }  // namespace vpod

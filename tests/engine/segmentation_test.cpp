@@ -189,6 +189,34 @@ TEST(SplitCluster, AClusterFallsIntoThePiecesATighterToleranceFinds) {
     EXPECT_TRUE(split_cluster(points, cluster, tighter, BoxPrefilterParams{}).empty());
 }
 
+TEST(NeighbouringClusterPairs, ClustersSideBySideArePairedWithinTheGap) {
+    const auto cluster = [](Eigen::Vector3f low, Eigen::Vector3f high, PrefilterVerdict verdict) {
+        SegmentedCluster made;
+        made.box = Eigen::AlignedBox3f(low, high);
+        made.verdict = verdict;
+        return made;
+    };
+    const std::vector<SegmentedCluster> clusters{
+        cluster({0, 0, 0}, {0.4f, 0.4f, 0.75f}, PrefilterVerdict::Kept),           // a chair's back
+        cluster({0.55f, 0, 0}, {0.9f, 0.4f, 0.5f}, PrefilterVerdict::Kept),        // its seat, 15 cm away
+        cluster({2.0f, 0, 0}, {2.4f, 0.4f, 0.5f}, PrefilterVerdict::Kept),         // 1.1 m away
+        cluster({0, 0.5f, 0}, {0.1f, 0.6f, 0.1f}, PrefilterVerdict::TooSmall),     // a stray, 10 cm from the back
+        cluster({0.15f, 0.5f, 0}, {0.25f, 0.6f, 0.1f}, PrefilterVerdict::TooSmall),  // another, 5 cm from it
+        cluster({-4.0f, -2.0f, 0}, {-0.2f, 0, 2.5f}, PrefilterVerdict::TooLarge)}; // a wall 20 cm behind
+    const BoxPrefilterParams prefilter;
+    EXPECT_EQ(neighbouring_cluster_pairs(clusters, 0.2f, prefilter),
+              (std::vector<ClusterPair>{{0, 1}, {0, 3}, {0, 4}}));
+    // Two clusters the prefilter drops alone are not paired with each other, a wall never.
+    EXPECT_EQ(neighbouring_cluster_pairs(clusters, 0.05f, prefilter), std::vector<ClusterPair>{});
+    // A pair whose joint box the prefilter would drop: 0.9 m across, past a 0.8 m limit.
+    BoxPrefilterParams narrow;
+    narrow.max_extent = 0.8f;
+    EXPECT_EQ(neighbouring_cluster_pairs(clusters, 0.2f, narrow), (std::vector<ClusterPair>{{0, 3}, {0, 4}}));
+    EXPECT_THROW(neighbouring_cluster_pairs(clusters, -0.1f, prefilter), std::invalid_argument);
+    EXPECT_THROW(neighbouring_cluster_pairs(clusters, std::numeric_limits<float>::quiet_NaN(), prefilter),
+                 std::invalid_argument);
+}
+
 TEST(StackedClusterPairs, BadParamsAreRefusedNamingThem) {
     const StackedScene scene;
     for (const auto& [params, name] : std::vector<std::pair<StackingParams, std::string>>{

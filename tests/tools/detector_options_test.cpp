@@ -34,7 +34,7 @@ const std::string kOptions =
     "--top-k 5 --min-score 0.5 --min-two-way-score 0.4 --score-radius 0.025 --max-tilt-deg 12 "
     "--max-floor-offset 0.12 --max-top-difference 0.35 --occlusion-cone-deg 0.6 --occlusion-gap 0.04 --min-evidence 80 "
     "--cluster-tolerance 0.09 --model-leaf 0.02 --icp-normal-radius 0.06 --score-radius-spacing 2 --merge-top-k 3 "
-    "--split-tolerance 0.04 --split-top-k 6 --split-too-large";
+    "--split-tolerance 0.04 --split-top-k 6 --split-too-large --join-max-gap 0.3 --join-top-k 5";
 
 class DetectorOptionsCli : public test::ScratchDirTest {
 protected:
@@ -118,6 +118,8 @@ TEST_F(DetectorOptionsCli, EvalAndDetectGiveTheSameOutcomesForTheSameOptions) {
     EXPECT_FLOAT_EQ(summary.at("configuration").at("split_unclassified").at("tolerance_m").get<float>(), 0.04f);
     EXPECT_EQ(summary.at("configuration").at("split_unclassified").at("top_k"), 6);
     EXPECT_EQ(summary.at("configuration").at("split_unclassified").at("too_large"), true);
+    EXPECT_FLOAT_EQ(summary.at("configuration").at("join_unclassified").at("max_gap_m").get<float>(), 0.3f);
+    EXPECT_EQ(summary.at("configuration").at("join_unclassified").at("top_k"), 5);
     EXPECT_NE(slurp(dir_ / "eval" / "report.md").find(summary.at("fingerprint").get<std::string>()), std::string::npos);
 }
 
@@ -138,6 +140,10 @@ TEST_F(DetectorOptionsCli, ExplainListsEveryCandidateWithItsVerdict) {
     const test::RunResult unsplit = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "s.json").string() + " --no-split");
     ASSERT_EQ(unsplit.status, 0) << unsplit.err;
     EXPECT_TRUE(json::parse(slurp(dir_ / "s.json")).at("configuration").at("split_unclassified").is_null());
+    EXPECT_FLOAT_EQ(out.at("configuration").at("join_unclassified").at("max_gap_m").get<float>(), 0.5f);
+    const test::RunResult unjoined = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "j.json").string() + " --no-join");
+    ASSERT_EQ(unjoined.status, 0) << unjoined.err;
+    EXPECT_TRUE(json::parse(slurp(dir_ / "j.json")).at("configuration").at("join_unclassified").is_null());
     for (const json& detection : out.at("detections")) EXPECT_TRUE(detection.contains("split_from"));
     bool verified = false, rejected = false;
     for (const json& detection : out.at("detections")) {
@@ -214,7 +220,8 @@ TEST_F(DetectorOptionsCli, BadOptionValuesAreRefusedWithTheirName) {
                                   "--icp-normal-radius 0", "--icp-normal-radius inf", "--icp-point-weight -1",
                                   "--score-radius-spacing -1", "--score-radius-spacing nan", "--merge-top-k 0",
                                   "--split-tolerance 0", "--split-tolerance 0.1", "--split-top-k 0",
-                                  "--split-tolerance 0.04 --no-split"}) {
+                                  "--split-tolerance 0.04 --no-split", "--join-max-gap -1", "--join-max-gap nan",
+                                  "--join-top-k 0", "--join-max-gap 0.3 --no-join"}) {
         const test::RunResult result = run("detect " + scan + " --db " + db_ + " --out " + (dir_ / "x.json").string() + " " + bad);
         EXPECT_EQ(result.status, 1) << bad;
         const std::string option = bad.substr(0, bad.find(' '));

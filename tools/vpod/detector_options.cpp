@@ -78,6 +78,17 @@ void add_detector_options(CLI::App& command, DetectorOptions& options) {
                   "Also cut the clusters too large for the prefilter (walls with furniture against them)")
         ->group(segment)
         ->excludes("--no-split");
+    command
+        .add_flag("--no-join", options.no_join,
+                  "Do not verify clusters left without a class side by side as one object")
+        ->group(segment);
+    number("--join-max-gap", options.join_max_gap, "Largest gap between the boxes of two clusters joined (m)", segment)
+        ->check(kFinite & CLI::NonNegativeNumber)
+        ->excludes("--no-join");
+    number("--join-top-k", options.join_top_k, "Candidates a pair of clusters side by side is verified with", segment)
+        ->check(whole_number<std::uint32_t>())
+        ->check(CLI::Range(1u, 4096u))
+        ->excludes("--no-join");
 
     const char* retrieve = "Detector: retrieval";
     number("--top-k", c.retrieval.top_k, "Candidates per cluster: the nearest entries", retrieve)
@@ -187,6 +198,8 @@ DetectorConfig detector_config(const DetectorOptions& options, const ModelDataba
             throw CLI::ValidationError("--split-tolerance", "must be below --cluster-tolerance");
         config.split_unclassified = SplitConfig{options.split_tolerance, options.split_top_k, options.split_too_large};
     }
+    if (options.no_join) config.join_unclassified.reset();
+    else if (config.join_unclassified) config.join_unclassified = JoinConfig{options.join_max_gap, options.join_top_k};
     try {
         validate_detector_config(config);
     } catch (const std::invalid_argument& error) {
@@ -241,6 +254,10 @@ json detector_config_json(const DetectorConfig& c) {
                                         {"top_k", c.split_unclassified->top_k},
                                         {"too_large", c.split_unclassified->too_large}}
                                   : json(nullptr)},
+            {"join_unclassified",
+             c.join_unclassified
+                 ? json{{"max_gap_m", c.join_unclassified->max_gap}, {"top_k", c.join_unclassified->top_k}}
+                 : json(nullptr)},
             {"retrieval",
              {{"top_k", c.retrieval.top_k},
               {"ranking", ranking_name(c.retrieval.ranking)},

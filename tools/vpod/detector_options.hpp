@@ -29,6 +29,9 @@ struct DetectorOptions {
     float split_tolerance = SplitConfig{}.tolerance;
     std::uint32_t split_top_k = SplitConfig{}.top_k;
     bool split_too_large = SplitConfig{}.too_large;
+    bool no_join = false;                  ///< DetectorConfig::join_unclassified off
+    float join_max_gap = JoinConfig{}.max_gap;
+    std::uint32_t join_top_k = JoinConfig{}.top_k;
 };
 
 /// Adds the detector's options to `command` (grouped in its help), writing into `options`.

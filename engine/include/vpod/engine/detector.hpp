@@ -12,6 +12,8 @@
 //                                 cluster beside the rest, replace their parts where they explain more.
 //   split      segmentation.hpp   clusters still without a class cut at a tighter tolerance, their
 //                                 pieces verified in a second round, reported where one verifies.
+//   join       segmentation.hpp   two clusters without a class side by side, verified together in
+//                                 that round, reported as one where they verify.
 // A stage reads only what the stages before it produced, so a new one (other fragment remedies,
 // other scoring) goes between two others without touching them.
 
@@ -81,6 +83,28 @@ struct SplitConfig {
     bool too_large = false;
 };
 
+/// The join stage (DetectorConfig::join_unclassified): two clusters side by side
+/// (neighbouring_cluster_pairs) of which neither has a verified candidate, nor merged, are
+/// verified together as one more cluster in the split stage's second round; a pair that
+/// verifies is reported as one detection (Detection::merged_clusters), where neither part was
+/// split, the best-ranked pair first and each cluster in one pair at most.
+///
+/// Objects found / false furniture over the robustness table's nine rows: 312 / 85 against
+/// 301 / 82 without it held out (office30; most on the Kinect with its own database, 25 -> 31),
+/// 343 / 128 against 327 / 126 on the tuning scenes. It costs about 11 ms a scan (mean of ten
+/// office30-tune scans, 2 threads), five_people.pcd 335 against 311 ms.
+struct JoinConfig {
+    /// The largest gap between the two clusters' bounding boxes (metres, >= 0). On the tuning
+    /// scenes 0.1 found 332 / 126, 0.2 336 / 127, 0.35 339 / 127, 0.5 343 / 128, 0.8 344 / 131.
+    /// Two clusters whose joint box is taller than the database's tallest model (with
+    /// AlignmentConfig::max_top_difference) are never joined, as no candidate could meet them:
+    /// without that test five_people.pcd's people paired up and its detection took 548 ms.
+    float max_gap = 0.5f;
+    /// Candidates a pair is verified with (>= 1), the nearest of the retrieval's: 4 found 331 /
+    /// 127 at gap 0.2, for 4 ms.
+    std::uint32_t top_k = 12;
+};
+
 struct DetectorConfig {
     /// Clustering stage (IV-B). Its voxel grid must be the database's (features.hpp): the
     /// Detector refuses another; detector_defaults(database) starts from the right one. The
@@ -119,6 +143,9 @@ struct DetectorConfig {
     /// (SplitConfig): a chair standing against a table or a box, joined where they nearly touch.
     /// nullopt: no splitting.
     std::optional<SplitConfig> split_unclassified = SplitConfig{};
+    /// Clusters left without a class side by side are verified together (JoinConfig): an object
+    /// an occlusion cut apart sideways. nullopt: no joining.
+    std::optional<JoinConfig> join_unclassified = JoinConfig{};
     /// Also report the clusters the prefilter drops, with their verdict and VFH but no
     /// candidates: what an evaluation of VFH without the prefilter needs.
     bool report_prefiltered = false;
@@ -249,6 +276,9 @@ private:
     DetectorConfig config_;
     std::optional<RetrievalIndex> retrieval_;  ///< built once the config has been checked
     std::vector<Points> verification_models_;  ///< verification_models(database_, config_.verification)
+    /// The tallest full model's height above the floor: two clusters side by side whose joint box
+    /// is taller (with the alignment's max_top_difference) are not joined.
+    float tallest_model_ = 0;
     struct Arena;
     std::unique_ptr<Arena> arena_;  ///< a oneTBB arena of config_.threads, when that is > 0
 };
