@@ -201,15 +201,15 @@ DetectionResult Detector::detect_in_arena(const Points& scan, const Eigen::Isome
                                                       config_.merge_stacked->stacking, config_.segmentation.prefilter)
                               : std::vector<ClusterPair>{};
     const std::size_t stacked = pairs.size();
-    if (config_.join_unclassified)
+    if (config_.join_unclassified) {
+        // No candidate could meet a pair taller than the tallest model, with the top test's allowance.
+        const float max_top =
+            config_.segmentation.prefilter.floor_z + tallest_model_ + config_.verification.alignment.max_top_difference;
+        const std::vector<ClusterPair> stacked_pairs = pairs;
         for (const ClusterPair& pair : neighbouring_cluster_pairs(segmented.clusters, config_.join_unclassified->max_gap,
-                                                                  config_.segmentation.prefilter))
-            if (std::find(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(stacked), pair) ==
-                    pairs.begin() + static_cast<std::ptrdiff_t>(stacked) &&
-                segmented.clusters[pair.first].box.merged(segmented.clusters[pair.second].box).max().z() <=
-                    config_.segmentation.prefilter.floor_z + tallest_model_ +
-                        config_.verification.alignment.max_top_difference)
-                pairs.push_back(pair);
+                                                                  config_.segmentation.prefilter, max_top))
+            if (std::find(stacked_pairs.begin(), stacked_pairs.end(), pair) == stacked_pairs.end()) pairs.push_back(pair);
+    }
     // The pieces each cluster falls into (by its place in segmented.clusters), of those the
     // prefilter keeps and, when asked, of those too large: verified only if the cluster is not.
     std::vector<std::vector<SegmentedCluster>> pieces_of(segmented.clusters.size());

@@ -27,6 +27,23 @@ SegmentedCluster segmented_cluster(const Points& points, Indices indices, const 
     return cluster;
 }
 
+/// The pairs a < b of `clusters` of which neither is too large alone, whose joint bounding box the
+/// prefilter keeps, and that `accept(a, b)` takes: ascending by a, then b.
+template <class Accept>
+std::vector<ClusterPair> pairs_kept_together(std::span<const SegmentedCluster> clusters,
+                                             const BoxPrefilterParams& prefilter, Accept accept) {
+    std::vector<ClusterPair> pairs;
+    for (std::size_t a = 0; a < clusters.size(); ++a) {
+        if (clusters[a].verdict == PrefilterVerdict::TooLarge) continue;
+        for (std::size_t b = a + 1; b < clusters.size(); ++b) {
+            if (clusters[b].verdict == PrefilterVerdict::TooLarge) continue;
+            if (prefilter_box(clusters[a].box.merged(clusters[b].box), prefilter) != PrefilterVerdict::Kept) continue;
+            if (accept(a, b)) pairs.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+        }
+    }
+    return pairs;
+}
+
 }  // namespace
 
 SegmentedScan segment_scan(const Points& scan, const SegmentationConfig& config) {
@@ -105,49 +122,35 @@ std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<c
         if (!footprints[c]) footprints[c] = convex_footprint(points, &clusters[c].indices);
         return *footprints[c];
     };
-    std::vector<ClusterPair> pairs;
-    for (std::size_t a = 0; a < clusters.size(); ++a) {
-        if (clusters[a].verdict == PrefilterVerdict::TooLarge) continue;
-        for (std::size_t b = a + 1; b < clusters.size(); ++b) {
-            if (clusters[b].verdict == PrefilterVerdict::TooLarge) continue;
-            const Eigen::AlignedBox3f& box_a = clusters[a].box;
-            const Eigen::AlignedBox3f& box_b = clusters[b].box;
-            const bool a_above = box_a.min().z() > box_b.min().z();
-            const Eigen::AlignedBox3f& upper = a_above ? box_a : box_b;
-            const Eigen::AlignedBox3f& lower = a_above ? box_b : box_a;
-            if (upper.min().z() < lower.max().z() - params.max_height_overlap) continue;
-            const Eigen::AlignedBox2f flat_a(box_a.min().head<2>(), box_a.max().head<2>());
-            const Eigen::AlignedBox2f flat_b(box_b.min().head<2>(), box_b.max().head<2>());
-            const Eigen::Vector2f grow = Eigen::Vector2f::Constant(params.footprint_margin);
-            if (!Eigen::AlignedBox2f(flat_a.min() - grow, flat_a.max() + grow).intersects(flat_b)) continue;
-            if (prefilter_box(box_a.merged(box_b), prefilter) != PrefilterVerdict::Kept) continue;
-            const bool within =
-                share_within_footprint(points, clusters[a].indices, footprint(b), params.footprint_margin) >=
-                    params.min_share_within ||
-                share_within_footprint(points, clusters[b].indices, footprint(a), params.footprint_margin) >=
-                    params.min_share_within;
-            if (within) pairs.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
-        }
-    }
-    return pairs;
+    return pairs_kept_together(clusters, prefilter, [&](std::size_t a, std::size_t b) {
+        const Eigen::AlignedBox3f& box_a = clusters[a].box;
+        const Eigen::AlignedBox3f& box_b = clusters[b].box;
+        const bool a_above = box_a.min().z() > box_b.min().z();
+        const Eigen::AlignedBox3f& upper = a_above ? box_a : box_b;
+        const Eigen::AlignedBox3f& lower = a_above ? box_b : box_a;
+        if (upper.min().z() < lower.max().z() - params.max_height_overlap) return false;
+        const Eigen::AlignedBox2f flat_a(box_a.min().head<2>(), box_a.max().head<2>());
+        const Eigen::AlignedBox2f flat_b(box_b.min().head<2>(), box_b.max().head<2>());
+        const Eigen::Vector2f grow = Eigen::Vector2f::Constant(params.footprint_margin);
+        if (!Eigen::AlignedBox2f(flat_a.min() - grow, flat_a.max() + grow).intersects(flat_b)) return false;
+        return share_within_footprint(points, clusters[a].indices, footprint(b), params.footprint_margin) >=
+                   params.min_share_within ||
+               share_within_footprint(points, clusters[b].indices, footprint(a), params.footprint_margin) >=
+                   params.min_share_within;
+    });
 }
 
 std::vector<ClusterPair> neighbouring_cluster_pairs(std::span<const SegmentedCluster> clusters, float max_gap,
-                                                    const BoxPrefilterParams& prefilter) {
+                                                    const BoxPrefilterParams& prefilter, float max_top) {
     if (!(max_gap >= 0) || !std::isfinite(max_gap))
         throw std::invalid_argument("neighbouring_cluster_pairs: max_gap must be finite and >= 0");
-    std::vector<ClusterPair> pairs;
-    for (std::size_t a = 0; a < clusters.size(); ++a) {
-        if (clusters[a].verdict == PrefilterVerdict::TooLarge) continue;
-        for (std::size_t b = a + 1; b < clusters.size(); ++b) {
-            if (clusters[b].verdict == PrefilterVerdict::TooLarge) continue;
-            if (clusters[a].verdict != PrefilterVerdict::Kept && clusters[b].verdict != PrefilterVerdict::Kept) continue;
-            if (clusters[a].box.exteriorDistance(clusters[b].box) > max_gap) continue;
-            if (prefilter_box(clusters[a].box.merged(clusters[b].box), prefilter) != PrefilterVerdict::Kept) continue;
-            pairs.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
-        }
-    }
-    return pairs;
+    if (std::isnan(max_top)) throw std::invalid_argument("neighbouring_cluster_pairs: max_top must not be NaN");
+    return pairs_kept_together(clusters, prefilter, [&](std::size_t a, std::size_t b) {
+        const Eigen::AlignedBox3f& box_a = clusters[a].box;
+        const Eigen::AlignedBox3f& box_b = clusters[b].box;
+        return (clusters[a].verdict == PrefilterVerdict::Kept || clusters[b].verdict == PrefilterVerdict::Kept) &&
+               box_a.exteriorDistance(box_b) <= max_gap && std::max(box_a.max().z(), box_b.max().z()) <= max_top;
+    });
 }
 
 }  // namespace vpod

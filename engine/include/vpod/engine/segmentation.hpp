@@ -102,12 +102,14 @@ std::vector<ClusterPair> stacked_cluster_pairs(const Points& points, std::span<c
                                                const StackingParams& params, const BoxPrefilterParams& prefilter);
 
 /// The pairs of `clusters` whose bounding boxes lie at most `max_gap` apart (metres, >= 0;
-/// overlapping boxes are 0 apart), whose joint bounding box the prefilter keeps, and of which
-/// neither is too large alone: an object that an occlusion cuts side by side (a chair's back and
-/// its seat, a desk's two ends either side of the chair in front of it). first < second,
-/// ascending by first, then second. Throws std::invalid_argument for a bad max_gap.
+/// overlapping boxes are 0 apart), of which at least one is kept by the prefilter alone and
+/// neither is too large, whose joint bounding box the prefilter keeps and reaches no higher than
+/// `max_top` (z): an object that an occlusion cuts side by side (a chair's back and its seat, a
+/// desk's two ends either side of the chair in front of it). first < second, ascending by first,
+/// then second. Throws std::invalid_argument for a bad max_gap or a NaN max_top.
 std::vector<ClusterPair> neighbouring_cluster_pairs(std::span<const SegmentedCluster> clusters, float max_gap,
-                                                    const BoxPrefilterParams& prefilter);
+                                                    const BoxPrefilterParams& prefilter,
+                                                    float max_top = std::numeric_limits<float>::infinity());
 
 /// The indices of two ascending index lists in one ascending list: a pair's points.
 Indices joined_indices(const Indices& a, const Indices& b);
